@@ -1,0 +1,267 @@
+//! Box Pusher (reference §2.1): a heavy agent pushes a light box to a goal,
+//! top-down on rapier2d. The control is a force, as in the authors' code.
+
+use rand::RngExt;
+use rapier2d::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::{BoxSpace, Env, EnvError, EnvSpec, StepInfo, StepResult, checked_action};
+
+/// Physical constants and sampling ranges of Box Pusher (defaults follow the reference).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BoxPusherConfig {
+    /// Half-size of the agent and box cubes, metres.
+    pub half_size: f32,
+    /// Agent mass, kg (density 1e5 × 0.1³ m³).
+    pub agent_mass: f32,
+    /// Box mass, kg (density 1e3 × 0.1³ m³).
+    pub box_mass: f32,
+    /// Linear damping of both bodies; it stands in for floor friction.
+    pub damping: f32,
+    /// Force per unit action, N (4 · 10⁴ · speed factor 0.5).
+    pub force_scale: f32,
+    /// Physics step, seconds; one physics step per env step.
+    pub dt: f32,
+    /// Half-width of the square the goal is drawn from.
+    pub goal_range: f32,
+    /// Half-width of the square the agent and box are drawn from.
+    pub spawn_range: f32,
+    /// Success when the box centre is this close to the goal.
+    pub success_radius: f32,
+    /// Inner half-width of the walled world; bodies never leave it.
+    pub world_half: f32,
+    /// Whether the five fixed obstacles of the test task are placed.
+    pub obstacles: bool,
+}
+
+impl Default for BoxPusherConfig {
+    fn default() -> Self {
+        Self {
+            half_size: 0.05,
+            agent_mass: 100.0,
+            box_mass: 1.0,
+            damping: 30.0,
+            force_scale: 2.0e4,
+            dt: 0.01,
+            goal_range: 0.75,
+            spawn_range: 0.55,
+            success_radius: 0.1,
+            world_half: 1.0,
+            obstacles: false,
+        }
+    }
+}
+
+/// The plain-data state of a Box Pusher scene: what the planner and the UI see.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BoxPusherLayout {
+    /// Goal centre.
+    pub goal: [f32; 2],
+    /// Agent centre.
+    pub agent: [f32; 2],
+    /// Box centre.
+    pub box_: [f32; 2],
+    /// Centres of the fixed obstacles (same size as the box).
+    pub obstacles: Vec<[f32; 2]>,
+}
+
+/// The Box Pusher low-level env. Observation `[agent_x, agent_y, box_x, box_y]`.
+pub struct BoxPusher {
+    cfg: BoxPusherConfig,
+    spec: EnvSpec,
+    world: PhysicsWorld,
+    agent: RigidBodyHandle,
+    box_: RigidBodyHandle,
+    goal: [f32; 2],
+    obstacles: Vec<[f32; 2]>,
+    solved: bool,
+}
+
+const WALL_THICKNESS: f32 = 0.5;
+
+impl BoxPusher {
+    /// Builds the env; call [`Env::reset`] before stepping.
+    pub fn new(cfg: BoxPusherConfig) -> Self {
+        let bound = cfg.world_half - cfg.half_size;
+        let spec = EnvSpec {
+            observation: BoxSpace::uniform(4, -bound, bound),
+            observation_names: vec!["agent_x", "agent_y", "box_x", "box_y"],
+            action: BoxSpace::uniform(2, -1.0, 1.0),
+            dt: cfg.dt,
+        };
+        let layout = BoxPusherLayout {
+            goal: [0.5, 0.5],
+            agent: [-0.3, 0.0],
+            box_: [0.0, 0.0],
+            obstacles: Vec::new(),
+        };
+        let (world, agent, box_) = build_world(&cfg, &layout);
+        Self { cfg, spec, world, agent, box_, goal: layout.goal, obstacles: Vec::new(), solved: false }
+    }
+
+    /// The configuration the env was built with.
+    pub fn config(&self) -> &BoxPusherConfig {
+        &self.cfg
+    }
+
+    /// Draws a layout from `seed` as the reference does (obstacles for the test task).
+    pub fn sample_layout(&self, seed: u64) -> BoxPusherLayout {
+        sample_layout(&self.cfg, seed)
+    }
+
+    /// The current state as plain data.
+    pub fn layout(&self) -> BoxPusherLayout {
+        BoxPusherLayout {
+            goal: self.goal,
+            agent: self.position(self.agent),
+            box_: self.position(self.box_),
+            obstacles: self.obstacles.clone(),
+        }
+    }
+
+    /// Resets to an explicit layout, at rest.
+    pub fn reset_to(&mut self, layout: &BoxPusherLayout) -> Vec<f32> {
+        let (world, agent, box_) = build_world(&self.cfg, layout);
+        self.world = world;
+        self.agent = agent;
+        self.box_ = box_;
+        self.goal = layout.goal;
+        self.obstacles = layout.obstacles.clone();
+        self.solved = false;
+        self.observe()
+    }
+
+    /// Teleports the box (an intervention): it comes to rest at `xy`, clamped into the world.
+    pub fn place_box(&mut self, xy: [f32; 2]) {
+        let bound = self.cfg.world_half - self.cfg.half_size;
+        let body = &mut self.world.bodies[self.box_];
+        body.set_translation(Vector::new(xy[0].clamp(-bound, bound), xy[1].clamp(-bound, bound)), true);
+        body.set_linvel(Vector::ZERO, true);
+    }
+
+    fn position(&self, h: RigidBodyHandle) -> [f32; 2] {
+        let t = self.world.bodies[h].translation();
+        [t.x, t.y]
+    }
+
+    fn observe(&self) -> Vec<f32> {
+        let [ax, ay] = self.position(self.agent);
+        let [bx, by] = self.position(self.box_);
+        vec![ax, ay, bx, by]
+    }
+
+    fn task_reward(&self) -> (f32, bool) {
+        let a = self.position(self.agent);
+        let b = self.position(self.box_);
+        let d_box_goal = dist(b, self.goal);
+        (-(0.1 * dist(a, b) + 0.9 * d_box_goal), d_box_goal < self.cfg.success_radius)
+    }
+}
+
+impl Env for BoxPusher {
+    fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+
+    fn reset(&mut self, seed: u64) -> Vec<f32> {
+        let layout = self.sample_layout(seed);
+        self.reset_to(&layout)
+    }
+
+    fn step(&mut self, action: &[f32]) -> Result<StepResult, EnvError> {
+        let a: [f32; 2] = checked_action(action)?;
+        let force = Vector::new(a[0], a[1]) * self.cfg.force_scale;
+        let agent = &mut self.world.bodies[self.agent];
+        agent.reset_forces(true);
+        agent.add_force(force, true);
+        self.world.step();
+        let (task, success_now) = self.task_reward();
+        // Once solved, the episode counts as solved (reference: "once done it stays done").
+        self.solved |= success_now;
+        Ok(StepResult {
+            obs: self.observe(),
+            reward: task,
+            terminated: false,
+            truncated: false,
+            info: StepInfo { success: self.solved, terms: vec![("task", task)] },
+        })
+    }
+}
+
+fn dist(a: [f32; 2], b: [f32; 2]) -> f32 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+}
+
+fn build_world(
+    cfg: &BoxPusherConfig,
+    layout: &BoxPusherLayout,
+) -> (PhysicsWorld, RigidBodyHandle, RigidBodyHandle) {
+    let mut world = PhysicsWorld::new();
+    world.gravity = Vector::ZERO;
+    world.integration_parameters.dt = cfg.dt;
+    let h = cfg.half_size;
+    let body = |xy: [f32; 2]| {
+        RigidBodyBuilder::dynamic()
+            .translation(Vector::new(xy[0], xy[1]))
+            .lock_rotations()
+            .linear_damping(cfg.damping)
+            .can_sleep(false)
+    };
+    // Zero friction between bodies, as the reference's object material (0, 0).
+    let cube = |mass: f32| ColliderBuilder::cuboid(h, h).mass(mass).friction(0.0).restitution(0.0);
+    let (agent, _) = world.insert(body(layout.agent), cube(cfg.agent_mass));
+    let (box_, _) = world.insert(body(layout.box_), cube(cfg.box_mass));
+    for o in &layout.obstacles {
+        world.insert(RigidBodyBuilder::fixed().translation(Vector::new(o[0], o[1])), cube(1.0));
+    }
+    // Thick walls around the world so that no body can leave it (or tunnel out).
+    let (w, t) = (cfg.world_half, WALL_THICKNESS);
+    for (x, y, hx, hy) in [(0.0, w + t, w + 2.0 * t, t), (0.0, -w - t, w + 2.0 * t, t), (w + t, 0.0, t, w), (-w - t, 0.0, t, w)] {
+        world.insert(RigidBodyBuilder::fixed().translation(Vector::new(x, y)), ColliderBuilder::cuboid(hx, hy).friction(0.0));
+    }
+    (world, agent, box_)
+}
+
+fn sample_layout(cfg: &BoxPusherConfig, seed: u64) -> BoxPusherLayout {
+    let mut rng = crate::rng(seed);
+    let mut uniform = |r: f32| -> [f32; 2] { [rng.random_range(-r..=r), rng.random_range(-r..=r)] };
+    let goal = uniform(cfg.goal_range);
+    let far_from_goal = |p: [f32; 2]| {
+        if cfg.obstacles {
+            (p[0] - goal[0]).abs() >= 0.4 && (p[1] - goal[1]).abs() >= 0.4
+        } else {
+            dist(p, goal) >= 0.16
+        }
+    };
+    let (agent, box_) = loop {
+        let agent = uniform(cfg.spawn_range);
+        let box_ = uniform(cfg.spawn_range);
+        if dist(agent, box_) >= 0.11 && far_from_goal(agent) && far_from_goal(box_) {
+            break (agent, box_);
+        }
+    };
+    let mut rng = crate::rng(seed ^ 0x6f62_7374_6163_6c65);
+    let obstacles = if cfg.obstacles { sample_obstacles(&mut rng, goal, agent, box_) } else { Vec::new() };
+    BoxPusherLayout { goal, agent, box_, obstacles }
+}
+
+/// Five obstacles between the box and the goal (reference §2.1, one coin flip per layout).
+/// An obstacle that would overlap the agent, the box or the goal is redrawn.
+fn sample_obstacles(rng: &mut crate::Rng, goal: [f32; 2], agent: [f32; 2], box_: [f32; 2]) -> Vec<[f32; 2]> {
+    let vertical = rng.random_bool(0.5);
+    let mut out = Vec::with_capacity(5);
+    let mut tries = 0;
+    while out.len() < 5 && tries < 1000 {
+        tries += 1;
+        let (u, v): (f32, f32) = (rng.random(), rng.random());
+        let o = if vertical {
+            [goal[0] + v * 0.5 - 0.1, u * 0.75 * (goal[1] - box_[1]) + box_[1]]
+        } else {
+            [u * 0.75 * (goal[0] - box_[0]) + box_[0], goal[1] + v * 0.2 - 0.1]
+        };
+        if [agent, box_, goal].iter().all(|p| dist(*p, o) >= 0.15) {
+            out.push(o);
+        }
+    }
+    out
+}

@@ -1,0 +1,202 @@
+//! Whole episodes: run a controller in a trajectory env, re-plan when asked,
+//! and summarise many episodes as a success rate with its standard error.
+
+use serde::Serialize;
+use sha2::{Digest, Sha256};
+
+use crate::controller::Controller;
+use crate::env::EnvError;
+use crate::plan::PlanError;
+use crate::task::{self, TaskError};
+use crate::traj_env::{TrajConfig, TrajectoryEnv};
+
+/// Training env seeds start here; evaluation seeds stay below it, so the two never overlap.
+pub const TRAIN_SEED_BASE: u64 = 1 << 32;
+
+/// How one episode is run.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EpisodeOptions {
+    /// Stop at the first success (evaluation) instead of running the full length (training).
+    pub stop_on_success: bool,
+    /// Re-plan from the current state when the plan's last state is matched without success,
+    /// or after `replan_after` steps on one plan.
+    pub replan: bool,
+    /// Steps on one plan before a forced re-plan (when `replan` is on).
+    pub replan_after: usize,
+    /// Most plans per episode, the first included.
+    pub max_plans: usize,
+    /// Episode length; `None` keeps the task's.
+    pub max_steps: Option<usize>,
+}
+
+impl Default for EpisodeOptions {
+    fn default() -> Self {
+        Self { stop_on_success: true, replan: false, replan_after: 100, max_plans: 1, max_steps: None }
+    }
+}
+
+/// What one episode did.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EpisodeReport {
+    /// The env seed.
+    pub seed: u64,
+    /// Whether the task was solved.
+    pub success: bool,
+    /// Steps taken.
+    pub steps: usize,
+    /// Sum of rewards.
+    #[serde(rename = "return")]
+    pub ret: f32,
+    /// Plans followed (1 without re-planning).
+    pub plans: usize,
+    /// SHA-256 (hex) over every observation, action and reward bit of the episode.
+    pub digest: String,
+}
+
+/// Why an episode could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum RolloutError {
+    /// The task id is unknown.
+    #[error(transparent)]
+    Task(#[from] TaskError),
+    /// The plan was refused.
+    #[error("plan: {0}")]
+    Plan(#[from] PlanError),
+    /// The env refused a step (e.g. a controller returned a bad action).
+    #[error("env: {0}")]
+    Env(#[from] EnvError),
+}
+
+fn hash_floats(h: &mut Sha256, xs: &[f32]) {
+    for x in xs {
+        h.update(x.to_bits().to_le_bytes());
+    }
+}
+
+/// Runs one episode of `controller` from `seed`, following the heuristic plan.
+pub fn run_episode(env: &mut TrajectoryEnv, controller: &mut dyn Controller, seed: u64, opts: &EpisodeOptions) -> Result<EpisodeReport, RolloutError> {
+    let max_steps = opts.max_steps.unwrap_or(env.task().info().max_steps);
+    env.task_mut().set_max_steps(max_steps);
+    let mut obs = env.reset(seed)?;
+    let mut h = Sha256::new();
+    hash_floats(&mut h, &obs.obs);
+    let (mut ret, mut steps, mut since_plan) = (0.0f32, 0usize, 0usize);
+    let success = loop {
+        let action = controller.act(env, &obs);
+        let (next, r) = env.step(&action)?;
+        hash_floats(&mut h, &action);
+        hash_floats(&mut h, &next.obs);
+        hash_floats(&mut h, &[r.reward]);
+        ret += r.reward;
+        steps += 1;
+        since_plan += 1;
+        obs = next;
+        if r.terminated || r.truncated || (opts.stop_on_success && r.info.success) {
+            break r.info.success;
+        }
+        let stuck = env.plan_done() && !r.info.success;
+        if opts.replan && env.plans_made() < opts.max_plans && (stuck || since_plan >= opts.replan_after) {
+            obs = env.replan(seed as usize % 4)?;
+            since_plan = 0;
+        }
+    };
+    let digest = h.finalize().iter().map(|b| format!("{b:02x}")).collect();
+    Ok(EpisodeReport { seed, success, steps, ret, plans: env.plans_made(), digest })
+}
+
+/// A success rate over fixed seeds, with the fields the CLI prints.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EvalReport {
+    /// The task id.
+    pub task: String,
+    /// Number of episodes.
+    pub episodes: usize,
+    /// Episode i uses env seed `seed + i`.
+    pub seed: u64,
+    /// Episodes solved.
+    pub successes: usize,
+    /// `successes / episodes`.
+    pub success_rate: f64,
+    /// Standard error `sqrt(p(1-p)/n)`.
+    pub stderr: f64,
+    /// Mean episode return.
+    pub return_mean: f64,
+}
+
+impl EvalReport {
+    /// Summarises episode outcomes.
+    pub fn from_episodes(task: &str, seed: u64, episodes: &[EpisodeReport]) -> Self {
+        let n = episodes.len();
+        let successes = episodes.iter().filter(|e| e.success).count();
+        let p = if n == 0 { 0.0 } else { successes as f64 / n as f64 };
+        let stderr = if n == 0 { 0.0 } else { (p * (1.0 - p) / n as f64).sqrt() };
+        let return_mean = if n == 0 { 0.0 } else { episodes.iter().map(|e| e.ret as f64).sum::<f64>() / n as f64 };
+        Self { task: task.to_string(), episodes: n, seed, successes, success_rate: p, stderr, return_mean }
+    }
+}
+
+/// Runs `episodes` episodes of the controllers `make_controller` builds, on env seeds `seed..seed+episodes`.
+pub fn evaluate(
+    task_id: &str,
+    traj: &TrajConfig,
+    episodes: usize,
+    seed: u64,
+    opts: &EpisodeOptions,
+    make_controller: &(dyn Fn(&TrajectoryEnv) -> Box<dyn Controller> + Sync),
+) -> Result<(EvalReport, Vec<EpisodeReport>), RolloutError> {
+    let run = |i: u64| -> Result<EpisodeReport, RolloutError> {
+        let mut env = TrajectoryEnv::new(task::make(task_id)?, traj.clone());
+        let mut controller = make_controller(&env);
+        run_episode(&mut env, controller.as_mut(), seed + i, opts)
+    };
+    #[cfg(feature = "parallel")]
+    let reports: Result<Vec<_>, _> = {
+        use rayon::prelude::*;
+        (0..episodes as u64).into_par_iter().map(run).collect()
+    };
+    #[cfg(not(feature = "parallel"))]
+    let reports: Result<Vec<_>, _> = (0..episodes as u64).map(run).collect();
+    let reports = reports?;
+    Ok((EvalReport::from_episodes(task_id, seed, &reports), reports))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::controller::RandomController;
+
+    fn oracle_eval(task_id: &str, n: usize) -> EvalReport {
+        evaluate(task_id, &TrajConfig::default(), n, 0, &EpisodeOptions::default(), &|env| env.task().oracle()).unwrap().0
+    }
+
+    #[test]
+    fn the_oracle_solves_box_pusher() {
+        let r = oracle_eval("box-pusher", 32);
+        assert!(r.success_rate >= 0.8, "oracle success {}", r.success_rate);
+    }
+
+    #[test]
+    fn random_actions_rarely_solve_box_pusher() {
+        let (r, _) = evaluate("box-pusher", &TrajConfig::default(), 32, 0, &EpisodeOptions::default(), &|_| Box::new(RandomController::new(9))).unwrap();
+        assert!(r.success_rate < 0.3, "random success {}", r.success_rate);
+    }
+
+    #[test]
+    fn episodes_are_reproducible() {
+        let run = || {
+            let mut env = TrajectoryEnv::new(task::make("box-pusher").unwrap(), TrajConfig::default());
+            let mut c = env.task().oracle();
+            run_episode(&mut env, c.as_mut(), 7, &EpisodeOptions::default()).unwrap()
+        };
+        assert_eq!(run(), run());
+    }
+
+    #[test]
+    fn stderr_by_hand() {
+        let ep = |success| EpisodeReport { seed: 0, success, steps: 1, ret: 1.0, plans: 1, digest: String::new() };
+        let r = EvalReport::from_episodes("t", 0, &[ep(true), ep(false), ep(false), ep(false)]);
+        assert_eq!(r.successes, 1);
+        assert!((r.success_rate - 0.25).abs() < 1e-12);
+        assert!((r.stderr - (0.25f64 * 0.75 / 4.0).sqrt()).abs() < 1e-12);
+    }
+}

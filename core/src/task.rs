@@ -1,0 +1,231 @@
+//! Tasks: a low-level env paired with its abstract side, its reward constants
+//! and its oracle, built from a string id by the registry.
+
+use serde::Serialize;
+
+use crate::controller::{BoxPusherOracle, Controller};
+use crate::env::{BoxPusher, BoxPusherConfig, Env, EnvError, EnvSpec, StepResult, TimeLimit};
+use crate::plan::{self, PlanConfig, PlanError, StateLayout, box_pusher::AxisOrder};
+use crate::reward::RewardConfig;
+
+/// Static facts about a task: what it is and the defaults its plans and reward use.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TaskInfo {
+    /// The registry id, e.g. `box-pusher`.
+    pub id: String,
+    /// One line for people.
+    pub description: String,
+    /// Episode length (time limit) in env steps.
+    pub max_steps: usize,
+    /// The high-level state layout of plans.
+    pub layout: StateLayout,
+    /// Plan preprocessing defaults.
+    pub plan: PlanConfig,
+    /// Matching and reward defaults.
+    pub reward: RewardConfig,
+    /// SGC's sub-goal is the plan state this many steps past `farthest`.
+    pub sub_goal_ahead: usize,
+    /// Dimension of the task goal given to the GC baseline.
+    pub goal_dim: usize,
+}
+
+/// A low-level env that also knows its abstract side. Object-safe.
+pub trait TaskEnv: Env {
+    /// The task's static facts.
+    fn info(&self) -> &TaskInfo;
+    /// The mapping f(current low-level state) → high-level state.
+    fn high_level_state(&self) -> Vec<f32>;
+    /// The task goal, as the GC baseline sees it.
+    fn goal(&self) -> Vec<f32>;
+    /// The heuristic plan from the current state (raw, before resampling); `variant` picks among the planner's variants.
+    fn plan(&self, variant: usize) -> Result<Vec<Vec<f32>>, PlanError>;
+    /// A plan dreamed from a person's sketch of agent positions.
+    fn plan_from_sketch(&self, sketch: &[[f32; 2]]) -> Result<Vec<Vec<f32>>, PlanError>;
+    /// The scene as plain data (bodies, goal, obstacles) for the CLI and the UI.
+    fn scene(&self) -> serde_json::Value;
+    /// A scripted controller that follows plans without learning.
+    fn oracle(&self) -> Box<dyn Controller>;
+    /// Steps taken in the current episode.
+    fn steps(&self) -> usize;
+    /// Changes the episode length limit.
+    fn set_max_steps(&mut self, max_steps: usize);
+}
+
+/// Why a task could not be built.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum TaskError {
+    /// The id names no registered task.
+    #[error("unknown task `{id}`; known tasks: {known}")]
+    Unknown {
+        /// The id asked for.
+        id: String,
+        /// The registered ids, comma-separated.
+        known: String,
+    },
+}
+
+/// The ids of all registered tasks.
+pub fn task_ids() -> Vec<&'static str> {
+    vec!["box-pusher", "box-pusher-obstacles"]
+}
+
+/// Builds the task named `id`.
+pub fn make(id: &str) -> Result<Box<dyn TaskEnv>, TaskError> {
+    match id {
+        "box-pusher" => Ok(Box::new(BoxPusherTask::new(false))),
+        "box-pusher-obstacles" => Ok(Box::new(BoxPusherTask::new(true))),
+        _ => Err(TaskError::Unknown { id: id.to_string(), known: task_ids().join(", ") }),
+    }
+}
+
+/// Box Pusher (train) and Box Pusher w/ Obstacles (test) as tasks.
+pub struct BoxPusherTask {
+    env: TimeLimit<BoxPusher>,
+    info: TaskInfo,
+}
+
+impl BoxPusherTask {
+    /// The training task, or the obstacle test task.
+    pub fn new(obstacles: bool) -> Self {
+        let cfg = BoxPusherConfig { obstacles, ..Default::default() };
+        let world = cfg.world_half;
+        let info = TaskInfo {
+            id: if obstacles { "box-pusher-obstacles" } else { "box-pusher" }.into(),
+            description: if obstacles {
+                "Push the box to the goal past 5 fixed obstacles the policy cannot see (test task)"
+            } else {
+                "Push the box to the goal (training task)"
+            }
+            .into(),
+            max_steps: 200,
+            layout: plan::box_pusher::layout(world),
+            plan: PlanConfig { epsilon: 0.1, stride: 3, max_len: 32 },
+            reward: RewardConfig { eps_agent: 0.4, eps_world: 0.1, max_skip: 15, w: 10.0, end_bonus: 5.0, end_window: 1, task_weight: 0.1 },
+            sub_goal_ahead: 15,
+            goal_dim: 2,
+        };
+        Self { env: TimeLimit::new(BoxPusher::new(cfg), 200), info }
+    }
+
+    /// The underlying physics env (for interventions and rendering).
+    pub fn env(&self) -> &BoxPusher {
+        self.env.inner()
+    }
+
+    /// The underlying physics env, mutably.
+    pub fn env_mut(&mut self) -> &mut BoxPusher {
+        self.env.inner_mut()
+    }
+}
+
+impl Env for BoxPusherTask {
+    fn spec(&self) -> &EnvSpec {
+        self.env.spec()
+    }
+    fn reset(&mut self, seed: u64) -> Vec<f32> {
+        self.env.reset(seed)
+    }
+    fn step(&mut self, action: &[f32]) -> Result<StepResult, EnvError> {
+        self.env.step(action)
+    }
+}
+
+impl TaskEnv for BoxPusherTask {
+    fn info(&self) -> &TaskInfo {
+        &self.info
+    }
+    fn high_level_state(&self) -> Vec<f32> {
+        plan::box_pusher::high_level(&self.env().layout())
+    }
+    fn goal(&self) -> Vec<f32> {
+        self.env().layout().goal.to_vec()
+    }
+    fn plan(&self, variant: usize) -> Result<Vec<Vec<f32>>, PlanError> {
+        let layout = self.env().layout();
+        let order = if self.env().config().obstacles { AxisOrder::avoiding(&layout) } else { AxisOrder::variant(variant) };
+        plan::box_pusher::heuristic(&layout, order)
+    }
+    fn plan_from_sketch(&self, sketch: &[[f32; 2]]) -> Result<Vec<Vec<f32>>, PlanError> {
+        plan::box_pusher::from_sketch(&self.env().layout(), sketch, self.env().config().world_half - self.env().config().half_size)
+    }
+    fn scene(&self) -> serde_json::Value {
+        let cfg = self.env().config();
+        let layout = self.env().layout();
+        serde_json::json!({
+            "kind": "box-pusher",
+            "world_half": cfg.world_half,
+            "half_size": cfg.half_size,
+            "success_radius": cfg.success_radius,
+            "goal": layout.goal,
+            "agent": layout.agent,
+            "box": layout.box_,
+            "obstacles": layout.obstacles,
+        })
+    }
+    fn oracle(&self) -> Box<dyn Controller> {
+        Box::new(BoxPusherOracle::default())
+    }
+    fn steps(&self) -> usize {
+        self.env.steps()
+    }
+    fn set_max_steps(&mut self, max_steps: usize) {
+        self.env.set_max_steps(max_steps);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::check::check_env;
+    use sha2::{Digest, Sha256};
+
+    #[test]
+    fn every_registered_task_passes_check_env() {
+        for id in task_ids() {
+            let mut task = make(id).unwrap();
+            let max = task.info().max_steps;
+            check_env(task.as_mut(), 11, max + 1).unwrap_or_else(|e| panic!("{id}: {e}"));
+        }
+    }
+
+    #[test]
+    fn unknown_tasks_are_refused() {
+        let err = make("box-puller").err().unwrap();
+        assert!(err.to_string().contains("box-pusher-obstacles"), "{err}");
+    }
+
+    /// Seed 7, a fixed action pattern, 200 steps: the SHA-256 of every observation bit.
+    /// A change here means the physics or the env changed; update it knowingly.
+    const GOLDEN_BOX_PUSHER: &str = "1c893bd9235fdc9f649c2d922eacea835d5a126bbc25c073863523bdc6271f01";
+
+    #[test]
+    fn golden_digest() {
+        let mut task = make("box-pusher").unwrap();
+        let mut h = Sha256::new();
+        let obs = task.reset(7);
+        for x in obs {
+            h.update(x.to_bits().to_le_bytes());
+        }
+        for t in 0..200 {
+            let a = [((t % 13) as f32 / 6.0 - 1.0), ((t % 7) as f32 / 3.0 - 1.0)];
+            let r = task.step(&a).unwrap();
+            for x in r.obs {
+                h.update(x.to_bits().to_le_bytes());
+            }
+        }
+        let got: String = h.finalize().iter().map(|b| format!("{b:02x}")).collect();
+        assert_eq!(got, GOLDEN_BOX_PUSHER);
+    }
+
+    #[test]
+    fn heuristic_plans_exist_for_sampled_layouts() {
+        for id in task_ids() {
+            let mut task = make(id).unwrap();
+            for seed in 0..64 {
+                task.reset(seed);
+                let plan = task.plan(seed as usize).unwrap_or_else(|e| panic!("{id} seed {seed}: {e}"));
+                assert_eq!(&plan.last().unwrap()[2..], task.goal().as_slice());
+            }
+        }
+    }
+}

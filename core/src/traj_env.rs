@@ -1,0 +1,326 @@
+//! The trajectory env: a task, a plan, the matcher and the reward composed
+//! into what a translator policy (or a controller) sees each step.
+
+use serde::{Deserialize, Serialize};
+
+use crate::env::{EnvError, StepInfo, StepResult};
+use crate::plan::{PlanError, PlanTokens, ProcessedPlan};
+use crate::reward::{self, MatchState, RewardConfig};
+use crate::task::TaskEnv;
+
+/// The action value that marks "no action yet" in a frame (reference §1.2).
+pub const NULL_ACTION: f32 = -10.0;
+
+/// How the wrapper builds the policy input.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrajConfig {
+    /// Number of low-level frames k in the student window.
+    pub k: usize,
+    /// Whether each frame also carries the action taken from it (Couch GPT2).
+    pub prev_action: bool,
+    /// End the episode (terminated) at the first success; evaluation does, training does not.
+    pub early_success: bool,
+}
+
+impl Default for TrajConfig {
+    fn default() -> Self {
+        Self { k: 2, prev_action: false, early_success: false }
+    }
+}
+
+/// What the policy reads at one step, besides the plan tokens.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TrajObs {
+    /// The current low-level observation.
+    pub obs: Vec<f32>,
+    /// `[k, frame_dim]` row-major frames, oldest first; the last is the current one.
+    pub frames: Vec<f32>,
+    /// `[k]`, true on valid frames (the last is always valid).
+    pub frame_mask: Vec<bool>,
+    /// Bumped whenever the plan changes, so caches keyed on it stay exact.
+    pub plan_version: u64,
+}
+
+/// A task wrapped with a plan, the matcher and the trajectory-following reward.
+pub struct TrajectoryEnv {
+    task: Box<dyn TaskEnv>,
+    cfg: TrajConfig,
+    reward: RewardConfig,
+    plan: ProcessedPlan,
+    plan_version: u64,
+    plans_made: usize,
+    matcher: MatchState,
+    /// `[k, frame_dim]` ring of frames, oldest first.
+    frames: Vec<f32>,
+    /// How many of the newest frames belong to the current plan segment.
+    valid: usize,
+    obs: Vec<f32>,
+    over: bool,
+}
+
+impl TrajectoryEnv {
+    /// Wraps `task`; the reward constants are the task's defaults.
+    pub fn new(task: Box<dyn TaskEnv>, cfg: TrajConfig) -> Self {
+        let reward = task.info().reward.clone();
+        let placeholder = ProcessedPlan { full: vec![task.high_level_state()], tokens: vec![task.high_level_state()], epsilon: 1.0 };
+        let frame_dim = task.spec().observation.dim() + if cfg.prev_action { task.spec().action.dim() } else { 0 };
+        let k = cfg.k.max(1);
+        Self {
+            task,
+            cfg: TrajConfig { k, ..cfg },
+            reward,
+            plan: placeholder,
+            plan_version: 0,
+            plans_made: 0,
+            matcher: MatchState::default(),
+            frames: vec![0.0; k * frame_dim],
+            valid: 0,
+            obs: Vec::new(),
+            over: true,
+        }
+    }
+
+    /// Overrides the matching and reward constants.
+    pub fn set_reward_config(&mut self, reward: RewardConfig) {
+        self.reward = reward;
+    }
+
+    /// The wrapped task.
+    pub fn task(&self) -> &dyn TaskEnv {
+        self.task.as_ref()
+    }
+
+    /// The wrapped task, mutably (for interventions).
+    pub fn task_mut(&mut self) -> &mut dyn TaskEnv {
+        self.task.as_mut()
+    }
+
+    /// The wrapper's settings.
+    pub fn config(&self) -> &TrajConfig {
+        &self.cfg
+    }
+
+    /// The current plan.
+    pub fn plan(&self) -> &ProcessedPlan {
+        &self.plan
+    }
+
+    /// The matcher's state.
+    pub fn match_state(&self) -> MatchState {
+        self.matcher
+    }
+
+    /// Whether the episode has ended (or was never started).
+    pub fn is_over(&self) -> bool {
+        self.over
+    }
+
+    /// Plans made in this episode (1 after reset).
+    pub fn plans_made(&self) -> usize {
+        self.plans_made
+    }
+
+    /// Dimension of one frame: the observation, plus the action if `prev_action`.
+    pub fn frame_dim(&self) -> usize {
+        self.task.spec().observation.dim() + if self.cfg.prev_action { self.task.spec().action.dim() } else { 0 }
+    }
+
+    /// Starts an episode from `seed` and plans it with the heuristic (variant `seed % 4`).
+    pub fn reset(&mut self, seed: u64) -> Result<TrajObs, PlanError> {
+        self.obs = self.task.reset(seed);
+        let raw = self.task.plan((seed % 4) as usize)?;
+        self.plans_made = 0;
+        self.install_plan(&raw)?;
+        self.over = false;
+        Ok(self.observe())
+    }
+
+    /// Starts an episode from `seed` and follows a plan dreamed from a sketch.
+    pub fn reset_with_sketch(&mut self, seed: u64, sketch: &[[f32; 2]]) -> Result<TrajObs, PlanError> {
+        self.obs = self.task.reset(seed);
+        let raw = self.task.plan_from_sketch(sketch)?;
+        self.plans_made = 0;
+        self.install_plan(&raw)?;
+        self.over = false;
+        Ok(self.observe())
+    }
+
+    /// Re-plans from f(current low-level state) with the heuristic; the matcher and frame window restart.
+    pub fn replan(&mut self, variant: usize) -> Result<TrajObs, PlanError> {
+        let raw = self.task.plan(variant)?;
+        self.install_plan(&raw)?;
+        Ok(self.observe())
+    }
+
+    /// Replaces the plan with `raw` high-level states (validated; the old plan stays on error).
+    pub fn set_plan(&mut self, raw: &[Vec<f32>]) -> Result<TrajObs, PlanError> {
+        self.install_plan(raw)?;
+        Ok(self.observe())
+    }
+
+    fn install_plan(&mut self, raw: &[Vec<f32>]) -> Result<(), PlanError> {
+        let info = self.task.info();
+        self.plan = ProcessedPlan::new(raw, &info.layout, &info.plan)?;
+        self.plan_version += 1;
+        self.plans_made += 1;
+        self.matcher = MatchState::default();
+        // Matching runs on reset too, so the first step's progress is measured from here.
+        let hl = self.task.high_level_state();
+        reward::match_step(&self.plan.full, info.layout.agent_dims, &hl, &self.reward, &mut self.matcher);
+        // Older frames are masked out but kept, as the reference's clear_past_obs does.
+        self.valid = 0;
+        self.push_frame();
+        Ok(())
+    }
+
+    fn push_frame(&mut self) {
+        let fd = self.frame_dim();
+        self.frames.copy_within(fd.., 0);
+        let last = self.frames.len() - fd;
+        let od = self.obs.len();
+        self.frames[last..last + od].copy_from_slice(&self.obs);
+        self.frames[last + od..].fill(NULL_ACTION);
+        self.valid = (self.valid + 1).min(self.cfg.k);
+    }
+
+    fn observe(&self) -> TrajObs {
+        let k = self.cfg.k;
+        TrajObs {
+            obs: self.obs.clone(),
+            frames: self.frames.clone(),
+            frame_mask: (0..k).map(|i| i >= k - self.valid).collect(),
+            plan_version: self.plan_version,
+        }
+    }
+
+    /// Steps the task and scores the step against the plan.
+    ///
+    /// The reward is `progress + end_bonus + λ_task·task`, reported term by term in `info`.
+    pub fn step(&mut self, action: &[f32]) -> Result<(TrajObs, StepResult), EnvError> {
+        if self.over {
+            return Err(EnvError::EpisodeOver);
+        }
+        let inner = self.task.step(action)?;
+        if self.cfg.prev_action {
+            // The action taken from the previous newest frame is written into its slot (unclipped, as sampled).
+            let fd = self.frame_dim();
+            let start = self.frames.len() - fd + self.obs.len();
+            self.frames[start..start + action.len()].copy_from_slice(action);
+        }
+        self.obs = inner.obs.clone();
+        self.push_frame();
+        let info = self.task.info();
+        let hl = self.task.high_level_state();
+        let task_reward = inner.info.term("task").unwrap_or(inner.reward);
+        let outcome = reward::match_step(&self.plan.full, info.layout.agent_dims, &hl, &self.reward, &mut self.matcher);
+        let terms = reward::trajectory_reward(&outcome, &self.matcher, self.plan.full.len(), task_reward, &self.reward);
+        let success = inner.info.success;
+        let terminated = inner.terminated || (self.cfg.early_success && success);
+        let result = StepResult {
+            obs: inner.obs,
+            reward: terms.total(),
+            terminated,
+            truncated: inner.truncated && !terminated,
+            info: StepInfo {
+                success,
+                terms: vec![("progress", terms.progress), ("end_bonus", terms.end_bonus), ("task", terms.task)],
+            },
+        };
+        self.over = result.terminated || result.truncated;
+        Ok((self.observe(), result))
+    }
+
+    /// The plan tokens padded to `max_len`, with mask and timestep ids.
+    pub fn plan_tokens(&self) -> PlanTokens {
+        self.plan.padded(self.task.info().plan.max_len)
+    }
+
+    /// Whether the last plan state was matched on the last step (a re-plan trigger).
+    pub fn plan_done(&self) -> bool {
+        self.matcher.closest + 1 == self.plan.full.len()
+    }
+
+    /// The GC baseline's input: the observation followed by the task goal.
+    pub fn gc_input(&self) -> Vec<f32> {
+        let mut v = self.obs.clone();
+        v.extend(self.task.goal());
+        v
+    }
+
+    /// The SGC baseline's input: the observation followed by the plan state `m` past `farthest`.
+    pub fn sgc_input(&self) -> Vec<f32> {
+        let n = self.plan.full.len();
+        let i = (self.matcher.farthest + self.task.info().sub_goal_ahead).min(n - 1);
+        let mut v = self.obs.clone();
+        v.extend_from_slice(&self.plan.full[i]);
+        v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::task;
+
+    fn env(cfg: TrajConfig) -> TrajectoryEnv {
+        TrajectoryEnv::new(task::make("box-pusher").unwrap(), cfg)
+    }
+
+    #[test]
+    fn frames_shift_and_mask() {
+        let mut e = env(TrajConfig { k: 3, prev_action: true, early_success: false });
+        let o = e.reset(1).unwrap();
+        assert_eq!(e.frame_dim(), 6);
+        assert_eq!(o.frame_mask, vec![false, false, true]);
+        assert_eq!(&o.frames[12..16], o.obs.as_slice());
+        assert_eq!(&o.frames[16..], &[NULL_ACTION; 2]);
+        let (o2, _) = e.step(&[0.5, -0.25]).unwrap();
+        assert_eq!(o2.frame_mask, vec![false, true, true]);
+        // The previous frame now carries the action taken from it; the current one is null.
+        assert_eq!(&o2.frames[6..10], o.obs.as_slice());
+        assert_eq!(&o2.frames[10..12], &[0.5, -0.25]);
+        assert_eq!(&o2.frames[16..], &[NULL_ACTION; 2]);
+        e.step(&[0.0, 0.0]).unwrap();
+        let (o4, _) = e.step(&[0.0, 0.0]).unwrap();
+        assert_eq!(o4.frame_mask, vec![true, true, true]);
+        // A re-plan masks the old frames and bumps the plan version.
+        let o5 = e.replan(0).unwrap();
+        assert_eq!(o5.frame_mask, vec![false, false, true]);
+        assert_eq!(o5.plan_version, o4.plan_version + 1);
+    }
+
+    #[test]
+    fn reward_terms_sum_to_the_reward() {
+        let mut e = env(TrajConfig::default());
+        e.reset(5).unwrap();
+        for _ in 0..50 {
+            let (_, r) = e.step(&[0.3, 0.3]).unwrap();
+            let sum: f32 = r.info.terms.iter().map(|(_, v)| v).sum();
+            assert!((sum - r.reward).abs() < 1e-5);
+        }
+    }
+
+    #[test]
+    fn baseline_inputs() {
+        let mut e = env(TrajConfig::default());
+        e.reset(2).unwrap();
+        let gc = e.gc_input();
+        assert_eq!(gc.len(), 6);
+        assert_eq!(&gc[4..], e.task().goal().as_slice());
+        let sgc = e.sgc_input();
+        assert_eq!(sgc.len(), 8);
+        let tokens = e.plan_tokens();
+        assert_eq!(tokens.mask.len(), 32);
+        assert!(tokens.len >= 2 && tokens.len <= 32);
+    }
+
+    #[test]
+    fn bad_sketch_keeps_the_old_plan() {
+        let mut e = env(TrajConfig::default());
+        e.reset(3).unwrap();
+        let before = e.plan().clone();
+        assert!(e.set_plan(&[vec![f32::NAN, 0.0, 0.0, 0.0]]).is_err());
+        assert!(e.set_plan(&[]).is_err());
+        assert_eq!(e.plan(), &before);
+    }
+}

@@ -1,0 +1,287 @@
+//! Command-line parsing and the subcommands. Each subcommand writes to `out`,
+//! so tests can run them in-process and read what a user would see.
+
+use std::ffi::OsString;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand, ValueEnum};
+use serde_json::json;
+use tr2_core::controller::{Controller, RandomController};
+use tr2_core::rollout::{self, EpisodeOptions};
+use tr2_core::task;
+use tr2_core::traj_env::{TrajConfig, TrajectoryEnv};
+
+/// tr2: abstract-to-executable trajectory translation (TR², ICML 2023).
+#[derive(Parser, Debug)]
+#[command(name = "tr2", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// List the registered tasks.
+    Envs {
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Make an abstract plan (heuristic, or from a sketch) and print or save it as JSON.
+    Plan {
+        /// Task id (see `tr2 envs`).
+        #[arg(long)]
+        task: String,
+        /// Env seed of the initial state.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// A JSON file with a sketch: `[[x, y], ...]` agent positions.
+        #[arg(long)]
+        sketch: Option<PathBuf>,
+        /// Write the plan here instead of standard output.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Run one episode and report success, steps, return and a digest.
+    Rollout {
+        /// Task id.
+        #[arg(long)]
+        task: String,
+        /// Who acts.
+        #[arg(long, value_enum, default_value_t = ControllerKind::Oracle)]
+        controller: ControllerKind,
+        /// Env seed.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        #[command(flatten)]
+        episode: EpisodeArgs,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Measure the success rate over fixed seeds `seed..seed+episodes`.
+    Eval {
+        /// Task id.
+        #[arg(long)]
+        task: String,
+        /// Who acts.
+        #[arg(long, value_enum, default_value_t = ControllerKind::Oracle)]
+        controller: ControllerKind,
+        /// Number of episodes.
+        #[arg(long, default_value_t = 128)]
+        episodes: usize,
+        /// First env seed.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        #[command(flatten)]
+        episode: EpisodeArgs,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Benchmarks, measured in this run.
+    Bench {
+        #[command(subcommand)]
+        what: BenchKind,
+    },
+}
+
+#[derive(clap::Args, Debug)]
+struct EpisodeArgs {
+    /// Re-plan from the current state on timeout or when the plan's end is reached without success.
+    #[arg(long)]
+    replan: bool,
+    /// Most plans per episode (with --replan).
+    #[arg(long, default_value_t = 4)]
+    max_plans: usize,
+    /// Steps on one plan before a forced re-plan (with --replan).
+    #[arg(long, default_value_t = 100)]
+    replan_after: usize,
+    /// Episode length (defaults to the task's).
+    #[arg(long)]
+    max_steps: Option<usize>,
+}
+
+impl EpisodeArgs {
+    fn options(&self) -> EpisodeOptions {
+        EpisodeOptions {
+            stop_on_success: true,
+            replan: self.replan,
+            replan_after: self.replan_after,
+            max_plans: if self.replan { self.max_plans.max(1) } else { 1 },
+            max_steps: self.max_steps,
+        }
+    }
+}
+
+#[derive(Subcommand, Debug)]
+enum BenchKind {
+    /// Env steps per second for each task, on one core.
+    Env {
+        /// Print JSON: task id → steps/s.
+        #[arg(long)]
+        json: bool,
+        /// Seconds to measure each task.
+        #[arg(long, default_value_t = 1.0)]
+        seconds: f64,
+    },
+}
+
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+enum ControllerKind {
+    /// The task's scripted plan follower.
+    Oracle,
+    /// Uniformly random actions.
+    Random,
+}
+
+fn make_controller(kind: ControllerKind, env: &TrajectoryEnv, seed: u64) -> Box<dyn Controller> {
+    match kind {
+        ControllerKind::Oracle => env.task().oracle(),
+        ControllerKind::Random => Box::new(RandomController::new(seed)),
+    }
+}
+
+/// Parses `args` (program name first) and runs the subcommand, writing its output to `out`.
+pub fn run<I, T>(args: I, out: &mut dyn Write) -> Result<()>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    let cli = match Cli::try_parse_from(args) {
+        Ok(cli) => cli,
+        Err(e) if !e.use_stderr() => {
+            write!(out, "{e}")?;
+            return Ok(());
+        }
+        Err(e) => bail!("{e}"),
+    };
+    match cli.command {
+        None => {
+            use clap::CommandFactory;
+            write!(out, "{}", Cli::command().render_help())?;
+            Ok(())
+        }
+        Some(Command::Envs { json }) => envs(json, out),
+        Some(Command::Plan { task, seed, sketch, out: path }) => plan(&task, seed, sketch.as_deref(), path.as_deref(), out),
+        Some(Command::Rollout { task, controller, seed, episode, json }) => rollout_one(&task, controller, seed, &episode, json, out),
+        Some(Command::Eval { task, controller, episodes, seed, episode, json }) => eval(&task, controller, episodes, seed, &episode, json, out),
+        Some(Command::Bench { what: BenchKind::Env { json, seconds } }) => {
+            let rates = crate::bench::env_steps_per_second(seconds)?;
+            if json {
+                writeln!(out, "{}", serde_json::to_string(&rates)?)?;
+            } else {
+                for (id, sps) in &rates {
+                    writeln!(out, "{id:<24} {sps:>12.0} steps/s (1 core, release={})", !cfg!(debug_assertions))?;
+                }
+            }
+            Ok(())
+        }
+    }
+}
+
+fn envs(json: bool, out: &mut dyn Write) -> Result<()> {
+    let mut rows = Vec::new();
+    for id in task::task_ids() {
+        let t = task::make(id)?;
+        let spec = t.spec();
+        rows.push(json!({
+            "id": id,
+            "description": t.info().description,
+            "obs_dim": spec.observation.dim(),
+            "obs_names": spec.observation_names,
+            "action_dim": spec.action.dim(),
+            "max_steps": t.info().max_steps,
+            "high_level_state": t.info().layout.names,
+        }));
+    }
+    if json {
+        writeln!(out, "{}", serde_json::to_string_pretty(&rows)?)?;
+    } else {
+        for r in &rows {
+            writeln!(out, "{:<24} obs {:>2}  act {}  steps {:>3}  {}", r["id"].as_str().unwrap_or(""), r["obs_dim"], r["action_dim"], r["max_steps"], r["description"].as_str().unwrap_or(""))?;
+        }
+    }
+    Ok(())
+}
+
+/// Reads a sketch: either `[[x, y], ...]` or `{"sketch": [[x, y], ...]}`.
+pub fn read_sketch(path: &Path) -> Result<Vec<[f32; 2]>> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading sketch {}", path.display()))?;
+    let value: serde_json::Value = serde_json::from_str(&text).with_context(|| format!("sketch {} is not JSON", path.display()))?;
+    let points = value.get("sketch").unwrap_or(&value);
+    let points: Vec<[f64; 2]> = serde_json::from_value(points.clone()).context("a sketch is a list of [x, y] pairs")?;
+    Ok(points.into_iter().map(|[x, y]| [x as f32, y as f32]).collect())
+}
+
+fn plan(task_id: &str, seed: u64, sketch: Option<&Path>, path: Option<&Path>, out: &mut dyn Write) -> Result<()> {
+    let mut env = TrajectoryEnv::new(task::make(task_id)?, TrajConfig::default());
+    let obs = match sketch {
+        Some(p) => env.reset_with_sketch(seed, &read_sketch(p)?)?,
+        None => env.reset(seed)?,
+    };
+    let t = env.task();
+    let plan = env.plan();
+    let doc = json!({
+        "task": task_id,
+        "seed": seed,
+        "source": if sketch.is_some() { "sketch" } else { "heuristic" },
+        "layout": t.info().layout.names,
+        "epsilon": plan.epsilon,
+        "states": plan.full,
+        "tokens": plan.tokens,
+        "initial_obs": obs.obs,
+        "initial_state": t.high_level_state(),
+        "goal": t.goal(),
+        "scene": t.scene(),
+    });
+    let text = serde_json::to_string_pretty(&doc)?;
+    match path {
+        Some(p) => {
+            std::fs::write(p, text + "\n").with_context(|| format!("writing {}", p.display()))?;
+            writeln!(out, "wrote {} ({} states, {} tokens)", p.display(), plan.full.len(), plan.tokens.len())?;
+        }
+        None => writeln!(out, "{text}")?,
+    }
+    Ok(())
+}
+
+fn rollout_one(task_id: &str, kind: ControllerKind, seed: u64, args: &EpisodeArgs, json: bool, out: &mut dyn Write) -> Result<()> {
+    let traj = TrajConfig { early_success: true, ..Default::default() };
+    let mut env = TrajectoryEnv::new(task::make(task_id)?, traj);
+    let mut controller = make_controller(kind, &env, seed);
+    let report = rollout::run_episode(&mut env, controller.as_mut(), seed, &args.options())?;
+    if json {
+        writeln!(out, "{}", serde_json::to_string(&json!({"task": task_id, "controller": format!("{kind:?}").to_lowercase(), "report": report}))?)?;
+    } else {
+        writeln!(out, "{task_id} seed {seed}: success={} steps={} return={:.2} plans={} digest={}", report.success, report.steps, report.ret, report.plans, &report.digest[..16])?;
+    }
+    Ok(())
+}
+
+fn eval(task_id: &str, kind: ControllerKind, episodes: usize, seed: u64, args: &EpisodeArgs, json: bool, out: &mut dyn Write) -> Result<()> {
+    if episodes == 0 {
+        bail!("--episodes must be at least 1");
+    }
+    task::make(task_id)?;
+    let traj = TrajConfig { early_success: true, ..Default::default() };
+    let (report, _) = rollout::evaluate(task_id, &traj, episodes, seed, &args.options(), &|env| make_controller(kind, env, seed))?;
+    if json {
+        writeln!(out, "{}", serde_json::to_string(&report)?)?;
+    } else {
+        writeln!(
+            out,
+            "{task_id}: {kind:?} success {:.1}% ± {:.1}% ({}/{} episodes, seeds {}..{}), mean return {:.1}",
+            100.0 * report.success_rate,
+            100.0 * report.stderr,
+            report.successes,
+            report.episodes,
+            seed,
+            seed + episodes as u64,
+            report.return_mean
+        )?;
+    }
+    Ok(())
+}

@@ -1,0 +1,87 @@
+//! The CLI as a user runs it: envs, plan (heuristic and sketch), rollout and eval.
+
+use serde_json::Value;
+use tr2_tests::tr2;
+
+fn json(args: &[&str]) -> Value {
+    let out = tr2(args).unwrap_or_else(|e| panic!("tr2 {args:?} failed: {e}"));
+    serde_json::from_str(&out).unwrap_or_else(|e| panic!("tr2 {args:?} printed non-JSON ({e}): {out}"))
+}
+
+#[test]
+fn envs_lists_both_box_pusher_tasks() {
+    let v = json(&["envs", "--json"]);
+    let ids: Vec<&str> = v.as_array().unwrap().iter().map(|r| r["id"].as_str().unwrap()).collect();
+    assert!(ids.contains(&"box-pusher") && ids.contains(&"box-pusher-obstacles"));
+    assert_eq!(v[0]["obs_dim"], 4);
+}
+
+#[test]
+fn plan_writes_a_complete_plan_file() {
+    let dir = std::env::temp_dir().join(format!("tr2-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("plan.json");
+    tr2(&["plan", "--task", "box-pusher", "--seed", "7", "--out", path.to_str().unwrap()]).unwrap();
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    assert_eq!(v["task"], "box-pusher");
+    assert_eq!(v["seed"], 7);
+    assert_eq!(v["layout"].as_array().unwrap().len(), 4);
+    let states = v["states"].as_array().unwrap();
+    assert!(states.len() > 2);
+    // The plan ends with the box at the goal and starts at the initial state.
+    assert_eq!(states.last().unwrap()[2], v["goal"][0]);
+    assert_eq!(states[0], v["initial_state"]);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn sketches_make_plans_and_bad_sketches_are_refused() {
+    let dir = std::env::temp_dir().join(format!("tr2-sketch-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let good = dir.join("good.json");
+    std::fs::write(&good, "[[0.0, 0.0], [0.3, 0.3]]").unwrap();
+    let v = json(&["plan", "--task", "box-pusher", "--seed", "1", "--sketch", good.to_str().unwrap()]);
+    assert_eq!(v["source"], "sketch");
+    let last = v["states"].as_array().unwrap().last().unwrap().clone();
+    assert!((last[0].as_f64().unwrap() - 0.3).abs() < 1e-5);
+    for (name, body, needle) in [
+        ("inf.json", "[[0.0, 0.0], [1e300, 0.0]]", "non-finite"),
+        ("outside.json", "[[0.0, 0.0], [3.0, 0.0]]", "outside the world"),
+        ("empty.json", "[]", "empty"),
+        ("dim.json", "[[0.0, 0.0, 1.0]]", "[x, y]"),
+        ("garbage.json", "{not json", "not JSON"),
+    ] {
+        let p = dir.join(name);
+        std::fs::write(&p, body).unwrap();
+        let err = tr2(&["plan", "--task", "box-pusher", "--sketch", p.to_str().unwrap()]).unwrap_err();
+        assert!(err.contains(needle), "{name}: {err}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn rollout_is_deterministic_and_reports_a_digest() {
+    let a = json(&["rollout", "--task", "box-pusher", "--controller", "oracle", "--seed", "7", "--json"]);
+    let b = json(&["rollout", "--task", "box-pusher", "--controller", "oracle", "--seed", "7", "--json"]);
+    assert_eq!(a, b);
+    assert_eq!(a["report"]["digest"].as_str().unwrap().len(), 64);
+}
+
+#[test]
+fn eval_reports_the_documented_fields() {
+    let v = json(&["eval", "--task", "box-pusher", "--controller", "oracle", "--episodes", "16", "--seed", "0", "--json"]);
+    for key in ["task", "episodes", "seed", "successes", "success_rate", "stderr"] {
+        assert!(v.get(key).is_some(), "missing {key}: {v}");
+    }
+    assert_eq!(v["episodes"], 16);
+    let human = tr2(&["eval", "--task", "box-pusher", "--episodes", "4"]).unwrap();
+    assert!(human.starts_with("box-pusher: Oracle success"), "{human}");
+}
+
+#[test]
+fn unknown_tasks_and_bad_numbers_are_clear_errors() {
+    let err = tr2(&["eval", "--task", "nope"]).unwrap_err();
+    assert!(err.contains("unknown task `nope`"), "{err}");
+    let err = tr2(&["eval", "--task", "box-pusher", "--episodes", "0"]).unwrap_err();
+    assert!(err.contains("at least 1"), "{err}");
+}
