@@ -69,7 +69,8 @@ fn rollout_is_deterministic_and_reports_a_digest() {
 
 #[test]
 fn eval_reports_the_documented_fields() {
-    let v = json(&["eval", "--task", "box-pusher", "--controller", "oracle", "--episodes", "16", "--seed", "0", "--json"]);
+    let v =
+        json(&["eval", "--task", "box-pusher", "--controller", "oracle", "--episodes", "16", "--seed", "0", "--json"]);
     for key in ["task", "episodes", "seed", "successes", "success_rate", "stderr"] {
         assert!(v.get(key).is_some(), "missing {key}: {v}");
     }

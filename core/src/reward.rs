@@ -78,7 +78,13 @@ pub fn weighted_distance(state: &[f32], target: &[f32], agent_dims: usize) -> f3
 }
 
 /// One matching step: find the best plan state within both thresholds and update `state`.
-pub fn match_step(plan: &[Vec<f32>], agent_dims: usize, hl: &[f32], cfg: &RewardConfig, state: &mut MatchState) -> MatchOutcome {
+pub fn match_step(
+    plan: &[Vec<f32>],
+    agent_dims: usize,
+    hl: &[f32],
+    cfg: &RewardConfig,
+    state: &mut MatchState,
+) -> MatchOutcome {
     let has_world = agent_dims < hl.len();
     let mut best: Option<(usize, f32)> = None;
     for (i, p) in plan.iter().enumerate() {
@@ -109,7 +115,13 @@ pub fn match_step(plan: &[Vec<f32>], agent_dims: usize, hl: &[f32], cfg: &Reward
 }
 
 /// The trajectory-following reward of a step, given the matcher's outcome and state after it.
-pub fn trajectory_reward(outcome: &MatchOutcome, state: &MatchState, plan_len: usize, task_reward: f32, cfg: &RewardConfig) -> RewardTerms {
+pub fn trajectory_reward(
+    outcome: &MatchOutcome,
+    state: &MatchState,
+    plan_len: usize,
+    task_reward: f32,
+    cfg: &RewardConfig,
+) -> RewardTerms {
     let last = plan_len.saturating_sub(1);
     let frac = if last == 0 { 1.0 } else { state.farthest as f32 / last as f32 };
     let mut terms = RewardTerms { task: cfg.task_weight * task_reward, ..Default::default() };
@@ -126,7 +138,15 @@ mod tests {
     use super::*;
 
     fn cfg() -> RewardConfig {
-        RewardConfig { eps_agent: 0.4, eps_world: 0.1, max_skip: 3, w: 10.0, end_bonus: 5.0, end_window: 1, task_weight: 0.1 }
+        RewardConfig {
+            eps_agent: 0.4,
+            eps_world: 0.1,
+            max_skip: 3,
+            w: 10.0,
+            end_bonus: 5.0,
+            end_window: 1,
+            task_weight: 0.1,
+        }
     }
 
     /// A straight plan: the agent stays at x = 0 and the box walks along x in steps of 0.1.

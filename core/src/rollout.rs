@@ -74,7 +74,12 @@ fn hash_floats(h: &mut Sha256, xs: &[f32]) {
 }
 
 /// Runs one episode of `controller` from `seed`, following the heuristic plan.
-pub fn run_episode(env: &mut TrajectoryEnv, controller: &mut dyn Controller, seed: u64, opts: &EpisodeOptions) -> Result<EpisodeReport, RolloutError> {
+pub fn run_episode(
+    env: &mut TrajectoryEnv,
+    controller: &mut dyn Controller,
+    seed: u64,
+    opts: &EpisodeOptions,
+) -> Result<EpisodeReport, RolloutError> {
     let max_steps = opts.max_steps.unwrap_or(env.task().info().max_steps);
     env.task_mut().set_max_steps(max_steps);
     let mut obs = env.reset(seed)?;
@@ -166,7 +171,9 @@ mod tests {
     use crate::controller::RandomController;
 
     fn oracle_eval(task_id: &str, n: usize) -> EvalReport {
-        evaluate(task_id, &TrajConfig::default(), n, 0, &EpisodeOptions::default(), &|env| env.task().oracle()).unwrap().0
+        evaluate(task_id, &TrajConfig::default(), n, 0, &EpisodeOptions::default(), &|env| env.task().oracle())
+            .unwrap()
+            .0
     }
 
     #[test]
@@ -177,7 +184,10 @@ mod tests {
 
     #[test]
     fn random_actions_rarely_solve_box_pusher() {
-        let (r, _) = evaluate("box-pusher", &TrajConfig::default(), 32, 0, &EpisodeOptions::default(), &|_| Box::new(RandomController::new(9))).unwrap();
+        let (r, _) = evaluate("box-pusher", &TrajConfig::default(), 32, 0, &EpisodeOptions::default(), &|_| {
+            Box::new(RandomController::new(9))
+        })
+        .unwrap();
         assert!(r.success_rate < 0.3, "random success {}", r.success_rate);
     }
 

@@ -100,7 +100,15 @@ impl BoxPusherTask {
             max_steps: 200,
             layout: plan::box_pusher::layout(world),
             plan: PlanConfig { epsilon: 0.1, stride: 3, max_len: 32 },
-            reward: RewardConfig { eps_agent: 0.4, eps_world: 0.1, max_skip: 15, w: 10.0, end_bonus: 5.0, end_window: 1, task_weight: 0.1 },
+            reward: RewardConfig {
+                eps_agent: 0.4,
+                eps_world: 0.1,
+                max_skip: 15,
+                w: 10.0,
+                end_bonus: 5.0,
+                end_window: 1,
+                task_weight: 0.1,
+            },
             sub_goal_ahead: 15,
             goal_dim: 2,
         };
@@ -142,11 +150,16 @@ impl TaskEnv for BoxPusherTask {
     }
     fn plan(&self, variant: usize) -> Result<Vec<Vec<f32>>, PlanError> {
         let layout = self.env().layout();
-        let order = if self.env().config().obstacles { AxisOrder::avoiding(&layout) } else { AxisOrder::variant(variant) };
+        let order =
+            if self.env().config().obstacles { AxisOrder::avoiding(&layout) } else { AxisOrder::variant(variant) };
         plan::box_pusher::heuristic(&layout, order)
     }
     fn plan_from_sketch(&self, sketch: &[[f32; 2]]) -> Result<Vec<Vec<f32>>, PlanError> {
-        plan::box_pusher::from_sketch(&self.env().layout(), sketch, self.env().config().world_half - self.env().config().half_size)
+        plan::box_pusher::from_sketch(
+            &self.env().layout(),
+            sketch,
+            self.env().config().world_half - self.env().config().half_size,
+        )
     }
     fn scene(&self) -> serde_json::Value {
         let cfg = self.env().config();

@@ -62,7 +62,8 @@ impl TrajectoryEnv {
     /// Wraps `task`; the reward constants are the task's defaults.
     pub fn new(task: Box<dyn TaskEnv>, cfg: TrajConfig) -> Self {
         let reward = task.info().reward.clone();
-        let placeholder = ProcessedPlan { full: vec![task.high_level_state()], tokens: vec![task.high_level_state()], epsilon: 1.0 };
+        let placeholder =
+            ProcessedPlan { full: vec![task.high_level_state()], tokens: vec![task.high_level_state()], epsilon: 1.0 };
         let frame_dim = task.spec().observation.dim() + if cfg.prev_action { task.spec().action.dim() } else { 0 };
         let k = cfg.k.max(1);
         Self {

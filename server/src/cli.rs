@@ -165,9 +165,15 @@ where
             Ok(())
         }
         Some(Command::Envs { json }) => envs(json, out),
-        Some(Command::Plan { task, seed, sketch, out: path }) => plan(&task, seed, sketch.as_deref(), path.as_deref(), out),
-        Some(Command::Rollout { task, controller, seed, episode, json }) => rollout_one(&task, controller, seed, &episode, json, out),
-        Some(Command::Eval { task, controller, episodes, seed, episode, json }) => eval(&task, controller, episodes, seed, &episode, json, out),
+        Some(Command::Plan { task, seed, sketch, out: path }) => {
+            plan(&task, seed, sketch.as_deref(), path.as_deref(), out)
+        }
+        Some(Command::Rollout { task, controller, seed, episode, json }) => {
+            rollout_one(&task, controller, seed, &episode, json, out)
+        }
+        Some(Command::Eval { task, controller, episodes, seed, episode, json }) => {
+            eval(&task, controller, episodes, seed, &episode, json, out)
+        }
         Some(Command::Bench { what: BenchKind::Env { json, seconds } }) => {
             let rates = crate::bench::env_steps_per_second(seconds)?;
             if json {
@@ -201,7 +207,15 @@ fn envs(json: bool, out: &mut dyn Write) -> Result<()> {
         writeln!(out, "{}", serde_json::to_string_pretty(&rows)?)?;
     } else {
         for r in &rows {
-            writeln!(out, "{:<24} obs {:>2}  act {}  steps {:>3}  {}", r["id"].as_str().unwrap_or(""), r["obs_dim"], r["action_dim"], r["max_steps"], r["description"].as_str().unwrap_or(""))?;
+            writeln!(
+                out,
+                "{:<24} obs {:>2}  act {}  steps {:>3}  {}",
+                r["id"].as_str().unwrap_or(""),
+                r["obs_dim"],
+                r["action_dim"],
+                r["max_steps"],
+                r["description"].as_str().unwrap_or("")
+            )?;
         }
     }
     Ok(())
@@ -210,7 +224,8 @@ fn envs(json: bool, out: &mut dyn Write) -> Result<()> {
 /// Reads a sketch: either `[[x, y], ...]` or `{"sketch": [[x, y], ...]}`.
 pub fn read_sketch(path: &Path) -> Result<Vec<[f32; 2]>> {
     let text = std::fs::read_to_string(path).with_context(|| format!("reading sketch {}", path.display()))?;
-    let value: serde_json::Value = serde_json::from_str(&text).with_context(|| format!("sketch {} is not JSON", path.display()))?;
+    let value: serde_json::Value =
+        serde_json::from_str(&text).with_context(|| format!("sketch {} is not JSON", path.display()))?;
     let points = value.get("sketch").unwrap_or(&value);
     let points: Vec<[f64; 2]> = serde_json::from_value(points.clone()).context("a sketch is a list of [x, y] pairs")?;
     Ok(points.into_iter().map(|[x, y]| [x as f32, y as f32]).collect())
@@ -248,26 +263,56 @@ fn plan(task_id: &str, seed: u64, sketch: Option<&Path>, path: Option<&Path>, ou
     Ok(())
 }
 
-fn rollout_one(task_id: &str, kind: ControllerKind, seed: u64, args: &EpisodeArgs, json: bool, out: &mut dyn Write) -> Result<()> {
+fn rollout_one(
+    task_id: &str,
+    kind: ControllerKind,
+    seed: u64,
+    args: &EpisodeArgs,
+    json: bool,
+    out: &mut dyn Write,
+) -> Result<()> {
     let traj = TrajConfig { early_success: true, ..Default::default() };
     let mut env = TrajectoryEnv::new(task::make(task_id)?, traj);
     let mut controller = make_controller(kind, &env, seed);
     let report = rollout::run_episode(&mut env, controller.as_mut(), seed, &args.options())?;
     if json {
-        writeln!(out, "{}", serde_json::to_string(&json!({"task": task_id, "controller": format!("{kind:?}").to_lowercase(), "report": report}))?)?;
+        writeln!(
+            out,
+            "{}",
+            serde_json::to_string(
+                &json!({"task": task_id, "controller": format!("{kind:?}").to_lowercase(), "report": report})
+            )?
+        )?;
     } else {
-        writeln!(out, "{task_id} seed {seed}: success={} steps={} return={:.2} plans={} digest={}", report.success, report.steps, report.ret, report.plans, &report.digest[..16])?;
+        writeln!(
+            out,
+            "{task_id} seed {seed}: success={} steps={} return={:.2} plans={} digest={}",
+            report.success,
+            report.steps,
+            report.ret,
+            report.plans,
+            &report.digest[..16]
+        )?;
     }
     Ok(())
 }
 
-fn eval(task_id: &str, kind: ControllerKind, episodes: usize, seed: u64, args: &EpisodeArgs, json: bool, out: &mut dyn Write) -> Result<()> {
+fn eval(
+    task_id: &str,
+    kind: ControllerKind,
+    episodes: usize,
+    seed: u64,
+    args: &EpisodeArgs,
+    json: bool,
+    out: &mut dyn Write,
+) -> Result<()> {
     if episodes == 0 {
         bail!("--episodes must be at least 1");
     }
     task::make(task_id)?;
     let traj = TrajConfig { early_success: true, ..Default::default() };
-    let (report, _) = rollout::evaluate(task_id, &traj, episodes, seed, &args.options(), &|env| make_controller(kind, env, seed))?;
+    let (report, _) =
+        rollout::evaluate(task_id, &traj, episodes, seed, &args.options(), &|env| make_controller(kind, env, seed))?;
     if json {
         writeln!(out, "{}", serde_json::to_string(&report)?)?;
     } else {

@@ -2,19 +2,24 @@
 //!
 //! Contacts are frictionless and rotations locked, so a face push moves the box
 //! only along the face normal. The oracle therefore pushes along one axis at a
-//! time: the axis with the larger remaining gap to the plan's next box target.
+//! time: the axis with the larger gap to the plan's next box target. The agent
+//! is moved by a PD law on position; its velocity is estimated from observations.
 
 use super::Controller;
 use crate::traj_env::{TrajObs, TrajectoryEnv};
 
-/// Plan states looked ahead of the box's nearest plan state.
-const LOOKAHEAD: usize = 2;
+/// How far ahead along the plan the box is steered, metres.
+const LOOKAHEAD: f32 = 0.12;
+/// Plan states searched ahead of the cursor for the box's position.
+const WINDOW: usize = 15;
 /// Agent-centre offset behind the box while lining up (box and agent touch at 0.1).
 const BEHIND: f32 = 0.13;
 /// Lateral clearance when walking around the box.
 const SIDE: f32 = 0.15;
-/// Proportional gain from position error (m) to action.
-const GAIN: f32 = 6.0;
+/// PD gains from position error (m) and velocity (m/s) to action, near critical damping
+/// for the agent's 200 m/s² per unit action and damping 30.
+const KP: f32 = 4.0;
+const KD: f32 = 0.12;
 /// The final push stops once the box is this close to the plan's last box position.
 const DONE: f32 = 0.03;
 
@@ -23,6 +28,7 @@ const DONE: f32 = 0.03;
 pub struct BoxPusherOracle {
     cursor: usize,
     plan_version: u64,
+    last_agent: Option<[f32; 2]>,
 }
 
 fn sub(a: [f32; 2], b: [f32; 2]) -> [f32; 2] {
@@ -33,10 +39,19 @@ fn norm(a: [f32; 2]) -> f32 {
     (a[0] * a[0] + a[1] * a[1]).sqrt()
 }
 
-/// An action that drives the agent toward `target`.
-fn seek(agent: [f32; 2], target: [f32; 2], gain: f32) -> Vec<f32> {
-    let e = sub(target, agent);
-    vec![(gain * e[0]).clamp(-1.0, 1.0), (gain * e[1]).clamp(-1.0, 1.0)]
+impl BoxPusherOracle {
+    /// The plan index whose box is nearest the real box (the latest of equals, since the box
+    /// rests during the approach), searched forward from the cursor.
+    fn advance(&mut self, plan: &[Vec<f32>], bx: [f32; 2]) {
+        let mut best = (self.cursor, f32::INFINITY);
+        for i in (self.cursor..plan.len()).take(WINDOW) {
+            let d = norm(sub([plan[i][2], plan[i][3]], bx));
+            if d <= best.1 + 1e-6 {
+                best = (i, d.min(best.1));
+            }
+        }
+        self.cursor = best.0;
+    }
 }
 
 impl Controller for BoxPusherOracle {
@@ -47,19 +62,26 @@ impl Controller for BoxPusherOracle {
         }
         let agent = [obs.obs[0], obs.obs[1]];
         let bx = [obs.obs[2], obs.obs[3]];
+        let dt = env.task().spec().dt;
+        let vel = self.last_agent.map_or([0.0; 2], |p| [(agent[0] - p[0]) / dt, (agent[1] - p[1]) / dt]);
+        self.last_agent = Some(agent);
+        let seek = |target: [f32; 2]| -> Vec<f32> {
+            let e = sub(target, agent);
+            (0..2).map(|i| (KP * e[i] - KD * vel[i]).clamp(-1.0, 1.0)).collect()
+        };
+
         let plan = &env.plan().full;
         let box_at = |i: usize| [plan[i][2], plan[i][3]];
-        // Advance the cursor to the plan state whose box is nearest the real box, never backwards.
-        let window = (self.cursor..plan.len()).take(15);
-        self.cursor = window.min_by(|&i, &j| norm(sub(box_at(i), bx)).total_cmp(&norm(sub(box_at(j), bx)))).unwrap_or(self.cursor);
+        self.advance(plan, bx);
         let last = plan.len() - 1;
-        let target = box_at((self.cursor + LOOKAHEAD).min(last));
-        let gap = sub(target, bx);
-        if self.cursor + LOOKAHEAD >= last && norm(sub(box_at(last), bx)) < DONE {
-            return vec![0.0, 0.0];
+        let ahead = (self.cursor..=last).find(|&i| norm(sub(box_at(i), bx)) >= LOOKAHEAD).unwrap_or(last);
+        let gap = sub(box_at(ahead), bx);
+        if ahead == last && norm(gap) < DONE {
+            return seek(agent);
         }
         // Push along the axis with the larger gap; (d, n) is the push frame.
         let axis = if gap[0].abs() >= gap[1].abs() { 0 } else { 1 };
+        let other = 1 - axis;
         let mut d = [0.0; 2];
         d[axis] = gap[axis].signum();
         let n = [-d[1], d[0]];
@@ -68,21 +90,26 @@ impl Controller for BoxPusherOracle {
         let v = rel[0] * n[0] + rel[1] * n[1];
         let at = |u: f32, v: f32| [bx[0] + d[0] * u + n[0] * v, bx[1] + d[1] * u + n[1] * v];
         if u < -0.09 && v.abs() < 0.03 {
-            // Lined up: push, slowing down as the gap closes, and correct the lateral offset.
-            let speed = (gap[axis].abs() * GAIN).clamp(0.15, 1.0);
-            let lateral = (-v * GAIN).clamp(-1.0, 1.0);
-            return vec![(d[0] * speed + n[0] * lateral).clamp(-1.0, 1.0), (d[1] * speed + n[1] * lateral).clamp(-1.0, 1.0)];
+            // Lined up: drive to where the agent stands when the box reaches the end of this
+            // straight stretch of the plan, keeping the agent on the push line.
+            let end = (ahead..=last)
+                .take_while(|&i| (box_at(i)[other] - box_at(ahead)[other]).abs() < 0.02)
+                .last()
+                .unwrap_or(ahead);
+            let mut goal = box_at(end);
+            goal[axis] -= d[axis] * 0.1;
+            goal[other] = bx[other];
+            return seek(goal);
         }
         if u < -0.11 {
             // Behind the box but off-line: slide over to the push line.
-            return seek(agent, at(-BEHIND, 0.0), GAIN);
+            return seek(at(-BEHIND, 0.0));
         }
         if v.abs() < SIDE - 0.01 {
             // Beside or ahead of the box: step out sideways first, so the box is not pushed.
-            let side = if v >= 0.0 { SIDE } else { -SIDE };
-            return seek(agent, at(u, side), GAIN);
+            return seek(at(u, if v >= 0.0 { SIDE } else { -SIDE }));
         }
         // Clear of the box to the side: go back past it.
-        seek(agent, at(-BEHIND, v), GAIN)
+        seek(at(-BEHIND, v))
     }
 }

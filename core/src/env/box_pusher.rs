@@ -89,12 +89,7 @@ impl BoxPusher {
             action: BoxSpace::uniform(2, -1.0, 1.0),
             dt: cfg.dt,
         };
-        let layout = BoxPusherLayout {
-            goal: [0.5, 0.5],
-            agent: [-0.3, 0.0],
-            box_: [0.0, 0.0],
-            obstacles: Vec::new(),
-        };
+        let layout = BoxPusherLayout { goal: [0.5, 0.5], agent: [-0.3, 0.0], box_: [0.0, 0.0], obstacles: Vec::new() };
         let (world, agent, box_) = build_world(&cfg, &layout);
         Self { cfg, spec, world, agent, box_, goal: layout.goal, obstacles: Vec::new(), solved: false }
     }
@@ -192,10 +187,7 @@ fn dist(a: [f32; 2], b: [f32; 2]) -> f32 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
 }
 
-fn build_world(
-    cfg: &BoxPusherConfig,
-    layout: &BoxPusherLayout,
-) -> (PhysicsWorld, RigidBodyHandle, RigidBodyHandle) {
+fn build_world(cfg: &BoxPusherConfig, layout: &BoxPusherLayout) -> (PhysicsWorld, RigidBodyHandle, RigidBodyHandle) {
     let mut world = PhysicsWorld::new();
     world.gravity = Vector::ZERO;
     world.integration_parameters.dt = cfg.dt;
@@ -216,8 +208,13 @@ fn build_world(
     }
     // Thick walls around the world so that no body can leave it (or tunnel out).
     let (w, t) = (cfg.world_half, WALL_THICKNESS);
-    for (x, y, hx, hy) in [(0.0, w + t, w + 2.0 * t, t), (0.0, -w - t, w + 2.0 * t, t), (w + t, 0.0, t, w), (-w - t, 0.0, t, w)] {
-        world.insert(RigidBodyBuilder::fixed().translation(Vector::new(x, y)), ColliderBuilder::cuboid(hx, hy).friction(0.0));
+    for (x, y, hx, hy) in
+        [(0.0, w + t, w + 2.0 * t, t), (0.0, -w - t, w + 2.0 * t, t), (w + t, 0.0, t, w), (-w - t, 0.0, t, w)]
+    {
+        world.insert(
+            RigidBodyBuilder::fixed().translation(Vector::new(x, y)),
+            ColliderBuilder::cuboid(hx, hy).friction(0.0),
+        );
     }
     (world, agent, box_)
 }

@@ -8,9 +8,8 @@ use super::{Env, EnvError};
 pub fn check_env(env: &mut dyn Env, seed: u64, max_steps: usize) -> Result<(), String> {
     let spec = env.spec().clone();
     let act_dim = spec.action.dim();
-    let actions: Vec<Vec<f32>> = (0..max_steps)
-        .map(|t| (0..act_dim).map(|i| (((t * 7 + i * 13) % 17) as f32 / 8.0) - 1.0).collect())
-        .collect();
+    let actions: Vec<Vec<f32>> =
+        (0..max_steps).map(|t| (0..act_dim).map(|i| (((t * 7 + i * 13) % 17) as f32 / 8.0) - 1.0).collect()).collect();
     let run = |env: &mut dyn Env| -> Result<Vec<u32>, String> {
         let obs = env.reset(seed);
         let mut bits: Vec<u32> = obs.iter().map(|x| x.to_bits()).collect();

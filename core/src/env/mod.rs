@@ -34,8 +34,7 @@ impl BoxSpace {
 
     /// Whether `x` has the right length and lies inside the bounds.
     pub fn contains(&self, x: &[f32]) -> bool {
-        x.len() == self.dim()
-            && x.iter().zip(&self.low).zip(&self.high).all(|((v, lo), hi)| *v >= *lo && *v <= *hi)
+        x.len() == self.dim() && x.iter().zip(&self.low).zip(&self.high).all(|((v, lo), hi)| *v >= *lo && *v <= *hi)
     }
 }
 

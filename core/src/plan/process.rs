@@ -183,7 +183,11 @@ mod tests {
         for case in 0..200 {
             let n = rng.random_range(1..400usize);
             let raw = random_walk(&mut rng, n);
-            let cfg = PlanConfig { epsilon: rng.random_range(0.02..0.3f32), stride: rng.random_range(1..5), max_len: rng.random_range(2..40) };
+            let cfg = PlanConfig {
+                epsilon: rng.random_range(0.02..0.3f32),
+                stride: rng.random_range(1..5),
+                max_len: rng.random_range(2..40),
+            };
             let p = ProcessedPlan::new(&raw, &layout2(), &cfg).unwrap();
             assert_eq!(p.full[0], raw[0], "case {case}: first state kept");
             assert_eq!(p.full.last(), raw.last(), "case {case}: last state kept");
