@@ -8,6 +8,7 @@
 
 pub mod controller;
 pub mod env;
+pub mod model;
 pub mod plan;
 pub mod reward;
 pub mod rollout;

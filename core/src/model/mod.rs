@@ -1,0 +1,139 @@
+//! Translator policies in burn: TR²-GPT2 (with its exact prefix cache), the
+//! TR²-LSTM, GC and SGC baselines, the Gaussian policy head, and checkpoints.
+//!
+//! Every model takes a `&Device`; only the server and the web crate choose it.
+
+pub mod checkpoint;
+pub mod gpt2;
+mod init;
+pub mod lstm;
+pub mod policy;
+#[cfg(test)]
+mod tests;
+
+pub use gpt2::{FrameBatch, Gpt2, KvCache, PlanBatch};
+pub use policy::{ActorCritic, PolicyCache, PolicyOutput};
+
+use serde::{Deserialize, Serialize};
+
+/// Which translator architecture a policy uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Arch {
+    /// TR²-GPT2: a causal transformer over plan tokens then student frames.
+    Gpt2,
+    /// TR²-LSTM: a 4-layer LSTM over the same token sequence.
+    Lstm,
+    /// GC: an MLP on observation + task goal.
+    Gc,
+    /// SGC: an MLP on observation + the plan's sub-goal.
+    Sgc,
+}
+
+/// Every size of a translator policy (decisions.md, Models).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ModelConfig {
+    /// The architecture.
+    pub model: Arch,
+    /// Embedding width E (also the transformer and LSTM width).
+    pub embed: usize,
+    /// Transformer blocks, or LSTM layers.
+    pub layers: usize,
+    /// Attention heads (E must divide by it).
+    pub heads: usize,
+    /// Student frames k.
+    pub k: usize,
+    /// Most plan tokens.
+    pub max_len: usize,
+    /// Add plan timestep embeddings (a table of 1024).
+    pub timestep_embeddings: bool,
+    /// Each student frame also carries the previous action.
+    pub prev_action: bool,
+    /// Dimension of a high-level (plan) state.
+    pub plan_dim: usize,
+    /// Dimension of a low-level observation.
+    pub obs_dim: usize,
+    /// Dimension of an action.
+    pub act_dim: usize,
+    /// Dimension of the flat input of GC/SGC (observation + goal or sub-goal).
+    pub flat_dim: usize,
+    /// Width of the two hidden layers of the actor and critic heads.
+    pub head_hidden: usize,
+    /// Initial value of the state-independent log standard deviation.
+    pub log_std_init: f32,
+}
+
+impl ModelConfig {
+    /// The Box Pusher TR²-GPT2 sizes (E 32, k 2, max_len 32, timestep embeddings on).
+    pub fn box_pusher(model: Arch) -> Self {
+        Self {
+            model,
+            embed: 32,
+            layers: 4,
+            heads: 2,
+            k: if matches!(model, Arch::Gc | Arch::Sgc) { 1 } else { 2 },
+            max_len: 32,
+            timestep_embeddings: matches!(model, Arch::Gpt2 | Arch::Lstm),
+            prev_action: false,
+            plan_dim: 4,
+            obs_dim: 4,
+            act_dim: 2,
+            flat_dim: if model == Arch::Sgc { 8 } else { 6 },
+            head_hidden: 128,
+            log_std_init: -0.5,
+        }
+    }
+
+    /// The Couch TR²-GPT2 sizes (E 64, k 5, max_len 50, no timestep embeddings, previous action in frames).
+    pub fn couch(model: Arch) -> Self {
+        Self {
+            model,
+            embed: 64,
+            layers: 4,
+            heads: 2,
+            k: if matches!(model, Arch::Gc | Arch::Sgc) { 1 } else { 5 },
+            max_len: 50,
+            timestep_embeddings: false,
+            prev_action: model == Arch::Gpt2,
+            plan_dim: 2,
+            obs_dim: 15,
+            act_dim: 3,
+            flat_dim: 17,
+            head_hidden: 128,
+            log_std_init: -0.5,
+        }
+    }
+
+    /// Dimension of one student frame.
+    pub fn frame_dim(&self) -> usize {
+        self.obs_dim + if self.prev_action { self.act_dim } else { 0 }
+    }
+
+    /// Checks the sizes; the message names the offending field.
+    pub fn validate(&self) -> Result<(), String> {
+        let positive = [
+            ("embed", self.embed),
+            ("layers", self.layers),
+            ("heads", self.heads),
+            ("k", self.k),
+            ("max_len", self.max_len),
+            ("plan_dim", self.plan_dim),
+            ("obs_dim", self.obs_dim),
+            ("act_dim", self.act_dim),
+            ("head_hidden", self.head_hidden),
+        ];
+        if let Some((name, _)) = positive.iter().find(|(_, v)| *v == 0) {
+            return Err(format!("model.{name} must be at least 1"));
+        }
+        if !self.embed.is_multiple_of(self.heads) {
+            return Err(format!("model.embed ({}) must be divisible by model.heads ({})", self.embed, self.heads));
+        }
+        if self.max_len > 1024 && self.timestep_embeddings {
+            return Err(format!("model.max_len ({}) exceeds the 1024 timestep embeddings", self.max_len));
+        }
+        if !self.log_std_init.is_finite() {
+            return Err("model.log_std_init must be finite".into());
+        }
+        Ok(())
+    }
+}
