@@ -6,6 +6,9 @@
 //! both with the matcher and the [`reward`]; a [`controller`] acts on what the
 //! wrapper shows it; [`rollout`] runs whole episodes and measures them.
 
+/// burn, re-exported so that the shells pick devices from the same version.
+pub use burn;
+
 pub mod controller;
 pub mod env;
 pub mod model;

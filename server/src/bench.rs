@@ -3,6 +3,10 @@
 use std::collections::BTreeMap;
 
 use anyhow::Result;
+use tr2_core::burn::optim::{AdamConfig, GradientsParams};
+use tr2_core::burn::tensor::Device;
+use tr2_core::model::policy::{StepInput, tensor2};
+use tr2_core::model::{ActorCritic, Arch, FrameBatch, ModelConfig, PlanBatch};
 use tr2_core::task;
 use web_time::Instant;
 
@@ -34,4 +38,144 @@ pub fn env_steps_per_second(seconds: f64) -> Result<BTreeMap<String, f64>> {
         rates.insert(id.to_string(), steps as f64 / start.elapsed().as_secs_f64());
     }
     Ok(rates)
+}
+
+/// The burn device the server computes on: burn-flex unless only the ndarray backend is built.
+pub fn device() -> tr2_core::burn::tensor::Device {
+    #[cfg(feature = "flex")]
+    {
+        tr2_core::burn::tensor::Device::flex()
+    }
+    #[cfg(all(feature = "ndarray", not(feature = "flex")))]
+    #[allow(deprecated)]
+    {
+        tr2_core::burn::tensor::Device::ndarray()
+    }
+}
+
+/// Median wall-clock milliseconds of `f` over `iters` runs, after `warmup` runs.
+fn median_ms(warmup: usize, iters: usize, mut f: impl FnMut()) -> f64 {
+    for _ in 0..warmup {
+        f();
+    }
+    let mut times: Vec<f64> = (0..iters)
+        .map(|_| {
+            let t = Instant::now();
+            f();
+            t.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    times[times.len() / 2]
+}
+
+/// Synthetic policy inputs: `u` plans of lengths in `[max_len/3, max_len]`, `n` samples over them.
+pub struct Inputs {
+    pub plans: Vec<Vec<Vec<f32>>>,
+    pub plan_of: Vec<usize>,
+    frames: Vec<f32>,
+    mask: Vec<bool>,
+    pub actions: Vec<f32>,
+}
+
+pub fn inputs(cfg: &ModelConfig, u: usize, n: usize, seed: u64) -> Inputs {
+    use rand::RngExt;
+    let mut rng = tr2_core::rng(seed);
+    let plans = (0..u)
+        .map(|_| {
+            let len = rng.random_range(cfg.max_len / 3..=cfg.max_len);
+            (0..len).map(|_| (0..cfg.plan_dim).map(|_| rng.random_range(-1.0..1.0f32)).collect()).collect()
+        })
+        .collect();
+    Inputs {
+        plans,
+        plan_of: (0..n).map(|i| i % u).collect(),
+        frames: (0..n * cfg.k * cfg.frame_dim()).map(|_| rng.random_range(-1.0..1.0f32)).collect(),
+        mask: vec![true; n * cfg.k],
+        actions: (0..n * cfg.act_dim).map(|_| rng.random_range(-1.0..1.0f32)).collect(),
+    }
+}
+
+impl Inputs {
+    pub fn plan_batch(&self, pad_to: usize, device: &Device) -> PlanBatch {
+        let refs: Vec<&[Vec<f32>]> = self.plans.iter().map(|p| p.as_slice()).collect();
+        PlanBatch::new(&refs, pad_to, device)
+    }
+
+    pub fn step_input(&self, cfg: &ModelConfig, device: &Device) -> StepInput {
+        StepInput {
+            frames: FrameBatch::new(self.frames.clone(), self.mask.clone(), self.plan_of.clone(), cfg.k, device),
+            flat: None,
+        }
+    }
+}
+
+/// Milliseconds of one policy step (actor and critic, read back to the host) for `n` envs, each with its own plan.
+fn step_ms(cfg: &ModelConfig, n: usize, cached: bool, device: &Device) -> f64 {
+    let net = ActorCritic::new(cfg, 0, device);
+    let inp = inputs(cfg, n, n, 1);
+    // The cache is built once per episode; the per-step cost is what rollouts pay 200 times.
+    let cache = net.prefill(&inp.plan_batch(0, device));
+    let iters = if n == 1 { 200 } else { 40 };
+    median_ms(5, iters, || {
+        let input = inp.step_input(cfg, device);
+        let out = if cached {
+            net.forward(&cache, &input, false)
+        } else {
+            net.forward_full(&inp.plan_batch(cfg.max_len, device), &input, false).expect("gpt2")
+        };
+        let _ = (out.mean.into_data(), out.value.into_data());
+    })
+}
+
+/// Samples per second of a PPO-style update (forward, backward, Adam) on minibatches of `batch`.
+/// `plans` distinct plans are spread over the minibatch, as in a 20,000-step epoch of 200-step episodes.
+fn update_sps(cfg: &ModelConfig, batch: usize, plans: usize, shared: bool, device: &Device) -> f64 {
+    let device = device.clone().autodiff();
+    let mut net = ActorCritic::new(cfg, 0, &device);
+    let mut optim = AdamConfig::new().init();
+    let inp = inputs(cfg, plans, batch, 2);
+    let actions = tensor2(inp.actions.clone(), batch, cfg.act_dim, &device);
+    let ms = median_ms(1, 3, || {
+        let input = inp.step_input(cfg, &device);
+        let out = if shared {
+            net.forward(&net.prefill(&inp.plan_batch(0, &device)), &input, false)
+        } else {
+            // Unshared: every sample carries its own copy of its plan, padded to max_len.
+            let per_sample: Vec<&[Vec<f32>]> = inp.plan_of.iter().map(|&p| inp.plans[p].as_slice()).collect();
+            let own = StepInput {
+                frames: FrameBatch::new(inp.frames.clone(), inp.mask.clone(), (0..batch).collect(), cfg.k, &device),
+                flat: None,
+            };
+            net.forward_full(&PlanBatch::new(&per_sample, cfg.max_len, &device), &own, false).expect("gpt2")
+        };
+        let logp = net.log_prob(out.mean, actions.clone());
+        let loss = logp.mean().neg() + out.value.powi_scalar(2).mean();
+        let grads = GradientsParams::from_grads(loss.backward(), &net);
+        net = optim.step(3e-4, net.clone(), grads);
+    });
+    batch as f64 / (ms / 1e3)
+}
+
+/// The model benchmark's figures (milliseconds and samples per second), all measured in this run.
+pub fn model_figures(device: &Device) -> BTreeMap<String, f64> {
+    let boxc = ModelConfig::box_pusher(Arch::Gpt2);
+    let couch = ModelConfig::couch(Arch::Gpt2);
+    let mut m = BTreeMap::new();
+    m.insert("box_step_cached_ms_b1".into(), step_ms(&boxc, 1, true, device));
+    m.insert("box_step_uncached_ms_b1".into(), step_ms(&boxc, 1, false, device));
+    m.insert("box_step_cached_ms_b20".into(), step_ms(&boxc, 20, true, device));
+    m.insert("box_step_uncached_ms_b20".into(), step_ms(&boxc, 20, false, device));
+    m.insert("couch_step_cached_ms_b20".into(), step_ms(&couch, 20, true, device));
+    m.insert("couch_step_uncached_ms_b20".into(), step_ms(&couch, 20, false, device));
+    m.insert("box_update_shared_sps".into(), update_sps(&boxc, 1024, 100, true, device));
+    m.insert("box_update_unshared_sps".into(), update_sps(&boxc, 1024, 100, false, device));
+    let ratio = |a: &str, b: &str, m: &BTreeMap<String, f64>| m[a] / m[b];
+    let r1 = ratio("box_step_uncached_ms_b20", "box_step_cached_ms_b20", &m);
+    let r2 = ratio("couch_step_uncached_ms_b20", "couch_step_cached_ms_b20", &m);
+    let r3 = ratio("box_update_shared_sps", "box_update_unshared_sps", &m);
+    m.insert("box_step_speedup_b20".into(), r1);
+    m.insert("couch_step_speedup_b20".into(), r2);
+    m.insert("box_update_speedup".into(), r3);
+    m
 }

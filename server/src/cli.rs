@@ -127,6 +127,12 @@ enum BenchKind {
         #[arg(long, default_value_t = 1.0)]
         seconds: f64,
     },
+    /// Policy step latency (cached vs uncached) and update throughput (shared vs unshared prefix).
+    Model {
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -181,6 +187,17 @@ where
             } else {
                 for (id, sps) in &rates {
                     writeln!(out, "{id:<24} {sps:>12.0} steps/s (1 core, release={})", !cfg!(debug_assertions))?;
+                }
+            }
+            Ok(())
+        }
+        Some(Command::Bench { what: BenchKind::Model { json } }) => {
+            let figures = crate::bench::model_figures(&crate::bench::device());
+            if json {
+                writeln!(out, "{}", serde_json::to_string(&figures)?)?;
+            } else {
+                for (k, v) in &figures {
+                    writeln!(out, "{k:<28} {v:>12.3}")?;
                 }
             }
             Ok(())

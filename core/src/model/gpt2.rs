@@ -61,6 +61,48 @@ impl Block {
         (self.proj.forward(out), weights)
     }
 
+    /// Student attention when samples share plans: queries `q [N, H, k, hd]` over their plan's
+    /// cached `kc, vc [U, H, L, hd]` and their own student keys `ks, vs [N, H, k, hd]`.
+    /// `bias` is `[N, 1, k, L + k]`. Returns the output `[N, k, E]` and weights `[N, H, k, L + k]`.
+    ///
+    /// Rather than copying each plan's keys to every sample that follows it (a large gather,
+    /// and a larger scatter in the backward pass), the queries are grouped by plan, so each
+    /// plan's keys meet all of its samples' queries in one matmul; only queries, scores and
+    /// weights (far smaller than the keys) move between layouts.
+    fn attend_grouped(
+        &self,
+        q: Tensor<4>,
+        kv: [Tensor<4>; 4],
+        bias: Tensor<4>,
+        groups: &Groups,
+    ) -> (Tensor<3>, Tensor<4>) {
+        let [kc, vc, ks, vs] = kv;
+        let [n, h, k, hd] = q.dims();
+        let [u, _, l, _] = kc.dims();
+        let w = groups.width;
+        let qg = groups.group(q.clone(), u).reshape([u, w, h, k, hd]).swap_dims(1, 2).reshape([u, h, w * k, hd]);
+        let plan_scores = qg.matmul(kc.swap_dims(2, 3)).reshape([u, h, w, k, l]).swap_dims(1, 2);
+        let plan_scores: Tensor<4> = groups.ungroup(plan_scores.reshape([u * w, h * k * l])).reshape([n, h, k, l]);
+        // Each sample's k×k block against its own frames, as broadcast products (tiny per sample).
+        let own_scores: Tensor<4> =
+            (q.reshape([n, h, k, 1, hd]) * ks.reshape([n, h, 1, k, hd])).sum_dim(4).reshape([n, h, k, k]);
+        let scores = Tensor::cat(vec![plan_scores, own_scores], 3).div_scalar((hd as f32).sqrt()) + bias;
+        let weights = softmax(scores, 3);
+        let wp = groups.group(weights.clone().narrow(3, 0, l), u).reshape([u, w, h, k, l]).swap_dims(1, 2).reshape([
+            u,
+            h,
+            w * k,
+            l,
+        ]);
+        let out_plan = wp.matmul(vc).reshape([u, h, w, k, hd]).swap_dims(1, 2).reshape([u * w, h * k * hd]);
+        let out_plan: Tensor<4> = groups.ungroup(out_plan).reshape([n, h, k, hd]);
+        let wo = weights.clone().narrow(3, l, k);
+        let out_own: Tensor<4> =
+            (wo.reshape([n, h, k, k, 1]) * vs.reshape([n, h, 1, k, hd])).sum_dim(3).reshape([n, h, k, hd]);
+        let out = (out_plan + out_own).swap_dims(1, 2).reshape([n, k, h * hd]);
+        (self.proj.forward(out), weights)
+    }
+
     fn mlp(&self, x: Tensor<3>) -> Tensor<3> {
         self.fc_out.forward(gelu(self.fc.forward(self.ln2.forward(x))))
     }
@@ -140,6 +182,50 @@ impl KvCache {
     /// Valid length of each cached plan.
     pub fn lens(&self) -> &[usize] {
         &self.lens
+    }
+}
+
+/// Samples grouped by the plan they follow: group `u` holds slots `u·width .. (u+1)·width`.
+struct Groups {
+    width: usize,
+    /// For each grouped slot, the sample it holds (empty slots repeat a sample and are never read back).
+    gather: Tensor<1, Int>,
+    /// For each sample, its grouped slot.
+    scatter: Tensor<1, Int>,
+}
+
+impl Groups {
+    fn new(plan_of: &[usize], plans: usize, device: &Device) -> Self {
+        let mut members: Vec<Vec<usize>> = vec![Vec::new(); plans];
+        for (s, &p) in plan_of.iter().enumerate() {
+            members[p].push(s);
+        }
+        let width = members.iter().map(Vec::len).max().unwrap_or(1).max(1);
+        let mut gather = vec![0i64; plans * width];
+        let mut scatter = vec![0i64; plan_of.len()];
+        for (p, m) in members.iter().enumerate() {
+            for (slot, &s) in m.iter().enumerate() {
+                gather[p * width + slot] = s as i64;
+                scatter[s] = (p * width + slot) as i64;
+            }
+        }
+        Self {
+            width,
+            gather: Tensor::from_data(TensorData::new(gather, [plans * width]), device),
+            scatter: Tensor::from_data(TensorData::new(scatter, [plan_of.len()]), device),
+        }
+    }
+
+    /// `[N, ...]` per sample → `[U·width, rest]` per grouped slot.
+    fn group(&self, x: Tensor<4>, plans: usize) -> Tensor<2> {
+        let [n, a, b, c] = x.dims();
+        let _ = (n, plans);
+        x.reshape([n, a * b * c]).select(0, self.gather.clone())
+    }
+
+    /// `[U·width, rest]` per grouped slot → `[N, rest]` per sample.
+    fn ungroup(&self, x: Tensor<2>) -> Tensor<2> {
+        x.select(0, self.scatter.clone())
     }
 }
 
@@ -225,10 +311,7 @@ impl Gpt2 {
         let [n, k, _] = frames.frames.dims();
         let l = cache.layers.first().map_or(0, |(kc, _)| kc.dims()[2]);
         let identity = cache.plans() == n && frames.plan_of.iter().enumerate().all(|(i, &p)| i == p);
-        let index: Option<Tensor<1, Int>> = (!identity).then(|| {
-            let idx: Vec<i64> = frames.plan_of.iter().map(|&p| p as i64).collect();
-            Tensor::from_data(TensorData::new(idx, [n]), &device)
-        });
+        let groups = (!identity).then(|| Groups::new(&frames.plan_of, cache.plans(), &device));
         // Student query i sees the valid plan keys, then student keys j <= i that are valid frames.
         let t = l + k;
         let mut bias = vec![0.0f32; n * k * t];
@@ -249,13 +332,14 @@ impl Gpt2 {
         let mut maps = attention.then(Vec::new);
         for (block, (kc, vc)) in self.blocks.iter().zip(&cache.layers) {
             let [q, ks, vs] = block.qkv(x.clone());
-            let (kc, vc) = match &index {
-                Some(idx) => (kc.clone().select(0, idx.clone()), vc.clone().select(0, idx.clone())),
-                None => (kc.clone(), vc.clone()),
+            let (attn, weights) = match &groups {
+                Some(g) => block.attend_grouped(q, [kc.clone(), vc.clone(), ks, vs], bias.clone(), g),
+                None => {
+                    let keys = Tensor::cat(vec![kc.clone(), ks], 2);
+                    let values = Tensor::cat(vec![vc.clone(), vs], 2);
+                    block.attend(q, keys, values, bias.clone())
+                }
             };
-            let keys = Tensor::cat(vec![kc, ks], 2);
-            let values = Tensor::cat(vec![vc, vs], 2);
-            let (attn, weights) = block.attend(q, keys, values, bias.clone());
             if let Some(maps) = maps.as_mut() {
                 let [_, h, _, _] = weights.dims();
                 maps.push(weights.narrow(2, k - 1, 1).reshape([n, h, t]));
