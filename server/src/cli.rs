@@ -8,7 +8,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand, ValueEnum};
 use serde_json::json;
-use tr2_core::controller::{Controller, RandomController};
+use tr2_core::controller::{Controller, PolicyController, RandomController};
+use tr2_core::model::checkpoint::Checkpoint;
 use tr2_core::rollout::{self, EpisodeOptions};
 use tr2_core::task;
 use tr2_core::traj_env::{TrajConfig, TrajectoryEnv};
@@ -75,11 +76,38 @@ enum Command {
         /// First env seed.
         #[arg(long, default_value_t = 0)]
         seed: u64,
+        /// A policy checkpoint, or a folder of them (one per training seed): implies `--controller policy`.
+        #[arg(long)]
+        checkpoint: Option<PathBuf>,
         #[command(flatten)]
         episode: EpisodeArgs,
         /// Print JSON.
         #[arg(long)]
         json: bool,
+    },
+    /// Train a policy with PPO (resumable: stop with Ctrl-C, continue with --resume).
+    Train {
+        /// Experiment config (TOML), e.g. server/configs/box-pusher-gpt2.toml.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Run folder: config, metrics and checkpoints go here.
+        #[arg(long)]
+        run_dir: PathBuf,
+        /// Seed (overrides the config's).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Override a config value, e.g. `--set ppo.lr=1e-4` (repeatable).
+        #[arg(long = "set")]
+        set: Vec<String>,
+        /// Continue the run in --run-dir from its last completed epoch.
+        #[arg(long)]
+        resume: bool,
+        /// Stop after this many more epochs.
+        #[arg(long)]
+        max_epochs: Option<usize>,
+        /// Print one line per epoch instead of a progress bar.
+        #[arg(long)]
+        no_progress: bool,
     },
     /// Benchmarks, measured in this run.
     Bench {
@@ -141,13 +169,46 @@ enum ControllerKind {
     Oracle,
     /// Uniformly random actions.
     Random,
+    /// A trained policy (needs --checkpoint).
+    Policy,
 }
 
 fn make_controller(kind: ControllerKind, env: &TrajectoryEnv, seed: u64) -> Box<dyn Controller> {
     match kind {
-        ControllerKind::Oracle => env.task().oracle(),
+        ControllerKind::Oracle | ControllerKind::Policy => env.task().oracle(),
         ControllerKind::Random => Box::new(RandomController::new(seed)),
     }
+}
+
+/// Loads a checkpoint and checks it against the task it will run on.
+fn load_policy(path: &Path, task_id: &str) -> Result<Checkpoint> {
+    let ck = Checkpoint::load(path, &crate::bench::device()).with_context(|| format!("loading {}", path.display()))?;
+    let t = task::make(task_id)?;
+    ck.check_layout(&t.spec().observation_names, &t.info().layout.names, t.spec().action.dim())?;
+    Ok(ck)
+}
+
+/// The checkpoints a path names: the file itself, or each seed's checkpoint in a folder
+/// (`*.safetensors` files, else `*/best_return.safetensors` run folders).
+fn checkpoint_files(path: &Path) -> Result<Vec<PathBuf>> {
+    if !path.is_dir() {
+        return Ok(vec![path.to_path_buf()]);
+    }
+    let mut files: Vec<PathBuf> = std::fs::read_dir(path)?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "safetensors"))
+        .collect();
+    if files.is_empty() {
+        files = std::fs::read_dir(path)?
+            .filter_map(|e| e.ok().map(|e| e.path().join("best_return.safetensors")))
+            .filter(|p| p.exists())
+            .collect();
+    }
+    files.sort();
+    if files.is_empty() {
+        bail!("{} holds no checkpoints", path.display());
+    }
+    Ok(files)
 }
 
 /// Parses `args` (program name first) and runs the subcommand, writing its output to `out`.
@@ -177,8 +238,22 @@ where
         Some(Command::Rollout { task, controller, seed, episode, json }) => {
             rollout_one(&task, controller, seed, &episode, json, out)
         }
-        Some(Command::Eval { task, controller, episodes, seed, episode, json }) => {
-            eval(&task, controller, episodes, seed, &episode, json, out)
+        Some(Command::Eval { task, controller, episodes, seed, checkpoint, episode, json }) => match checkpoint {
+            Some(path) => eval_checkpoints(&task, &path, episodes, seed, &episode, json, out),
+            None if controller == ControllerKind::Policy => bail!("--controller policy needs --checkpoint"),
+            None => eval(&task, controller, episodes, seed, &episode, json, out),
+        },
+        Some(Command::Train { config, run_dir, seed, set, resume, max_epochs, no_progress }) => {
+            let args = crate::train::TrainArgs {
+                config,
+                run_dir,
+                seed,
+                overrides: set,
+                resume,
+                max_epochs,
+                progress: !no_progress,
+            };
+            crate::train::train(&args, out, crate::train::stop_on_ctrl_c())
         }
         Some(Command::Bench { what: BenchKind::Env { json, seconds } }) => {
             let rates = crate::bench::env_steps_per_second(seconds)?;
@@ -343,6 +418,81 @@ fn eval(
             seed,
             seed + episodes as u64,
             report.return_mean
+        )?;
+    }
+    Ok(())
+}
+
+fn eval_checkpoints(
+    task_id: &str,
+    path: &Path,
+    episodes: usize,
+    seed: u64,
+    args: &EpisodeArgs,
+    json: bool,
+    out: &mut dyn Write,
+) -> Result<()> {
+    if episodes == 0 {
+        bail!("--episodes must be at least 1");
+    }
+    let device = crate::bench::device();
+    let mut reports = Vec::new();
+    for file in checkpoint_files(path)? {
+        let ck = load_policy(&file, task_id)?;
+        let m = ck.header.model.clone();
+        let traj = TrajConfig { k: m.k, prev_action: m.prev_action, early_success: true };
+        let net = ck.net;
+        let make = |_: &TrajectoryEnv| -> Box<dyn Controller> {
+            Box::new(PolicyController::new(net.clone(), m.clone(), &device))
+        };
+        let (report, _) = rollout::evaluate(task_id, &traj, episodes, seed, &args.options(), &make)?;
+        reports.push((file, report));
+    }
+    if reports.len() == 1 {
+        let (file, r) = &reports[0];
+        if json {
+            let mut v = serde_json::to_value(r)?;
+            v["checkpoint"] = json!(file.display().to_string());
+            writeln!(out, "{}", serde_json::to_string(&v)?)?;
+        } else {
+            writeln!(
+                out,
+                "{task_id}: policy {} success {:.1}% ± {:.1}% ({}/{} episodes, seeds {}..{})",
+                file.display(),
+                100.0 * r.success_rate,
+                100.0 * r.stderr,
+                r.successes,
+                r.episodes,
+                seed,
+                seed + episodes as u64
+            )?;
+        }
+        return Ok(());
+    }
+    // Across training seeds: mean ± s.e. of the per-seed success rates, as the paper reports.
+    let rates: Vec<f64> = reports.iter().map(|(_, r)| r.success_rate).collect();
+    let n = rates.len() as f64;
+    let mean = rates.iter().sum::<f64>() / n;
+    let sd = (rates.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+    let stderr = sd / n.sqrt();
+    let successes: usize = reports.iter().map(|(_, r)| r.successes).sum();
+    if json {
+        let per_seed: Vec<_> = reports.iter().map(|(f, r)| json!({"checkpoint": f.display().to_string(), "success_rate": r.success_rate, "stderr": r.stderr})).collect();
+        writeln!(
+            out,
+            "{}",
+            serde_json::to_string(
+                &json!({"task": task_id, "episodes": episodes, "seed": seed, "successes": successes, "success_rate": mean, "stderr": stderr, "seeds": per_seed})
+            )?
+        )?;
+    } else {
+        writeln!(
+            out,
+            "{task_id}: {} policies, success {:.1}% ± {:.1}% (mean ± s.e. over seeds; {episodes} episodes each, seeds {seed}..{})",
+            reports.len(),
+            100.0 * mean,
+            100.0 * stderr,
+            seed + episodes as u64
         )?;
     }
     Ok(())

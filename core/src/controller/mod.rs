@@ -2,8 +2,10 @@
 //! baselines, and (later) learned policies behind the same trait.
 
 mod box_pusher;
+mod policy;
 
 pub use box_pusher::BoxPusherOracle;
+pub use policy::PolicyController;
 
 use rand::RngExt;
 

@@ -1,7 +1,7 @@
 //! Seeded weight initialisation from the crate's own RNG, so that a seed gives
 //! the same weights on every platform and in every thread (burn's RNG is global).
 
-use burn::module::{ModuleMapper, Param};
+use burn::module::{ModuleMapper, Param, ParamId};
 use burn::tensor::{Device, Tensor, TensorData};
 use rand::RngExt;
 use rand_distr::{Distribution, Normal};
@@ -16,11 +16,12 @@ pub(crate) struct SeededInit {
     device: Device,
     log_std: f32,
     last_fan_in: usize,
+    next_id: u64,
 }
 
 impl SeededInit {
     pub(crate) fn new(seed: u64, device: &Device, log_std: f32) -> Self {
-        Self { rng: crate::rng(seed), path: Vec::new(), device: device.clone(), log_std, last_fan_in: 1 }
+        Self { rng: crate::rng(seed), path: Vec::new(), device: device.clone(), log_std, last_fan_in: 1, next_id: 1 }
     }
 
     fn values(&mut self, dims: &[usize]) -> Vec<f32> {
@@ -76,9 +77,14 @@ impl ModuleMapper for SeededInit {
         let values = self.values(&dims);
         let device = self.device.clone();
         // Keep the parameter's training state (autodiff devices track gradients).
-        param.map(|old| {
+        let mut param = param.map(|old| {
             let fresh = Tensor::from_data(TensorData::new(values, dims), &device);
             if old.is_require_grad() { fresh.require_grad() } else { fresh }
-        })
+        });
+        // Ids follow the visiting order, so a rebuilt network (a resumed run) has the same ids
+        // and the saved optimizer state, which is keyed by id, applies to it again.
+        param.id = ParamId::from(self.next_id);
+        self.next_id += 1;
+        param
     }
 }

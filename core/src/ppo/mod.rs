@@ -1,0 +1,623 @@
+//! PPO for translator policies (CleanRL's shape, the authors' settings).
+//!
+//! [`Trainer::run_epoch`] collects `steps_per_epoch` transitions from vectorised
+//! trajectory envs (stepped in parallel with rayon on native), with batched policy
+//! inference through the prefix cache, then runs the clipped-surrogate update on
+//! minibatches whose samples share one prefix per distinct plan. The trainer takes
+//! a burn `Device` and knows nothing of files or threads beyond rayon.
+
+pub mod math;
+
+use burn::module::Module;
+use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer, OptimizerRecord};
+use burn::tensor::{Device, Tensor, TensorData};
+use rand::seq::SliceRandom;
+use rand_distr::{Distribution, StandardNormal};
+use serde::{Deserialize, Serialize};
+
+use crate::model::checkpoint::{Checkpoint, CheckpointHeader, FORMAT_VERSION};
+use crate::model::policy::{StepInput, tensor2};
+use crate::model::{ActorCritic, Arch, FrameBatch, ModelConfig, PlanBatch, PolicyCache};
+use crate::rollout::TRAIN_SEED_BASE;
+use crate::task::{self, TaskError};
+use crate::traj_env::{TrajConfig, TrajObs, TrajectoryEnv};
+
+/// PPO settings (decisions.md, PPO).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PpoConfig {
+    /// Parallel envs.
+    pub n_envs: usize,
+    /// Transitions collected per epoch (over all envs).
+    pub steps_per_epoch: usize,
+    /// Samples per gradient step.
+    pub minibatch: usize,
+    /// Passes over the epoch's data.
+    pub passes: usize,
+    /// The surrogate's clip ε.
+    pub clip: f32,
+    /// Adam learning rate (actor, log_std and critic alike).
+    pub lr: f64,
+    /// Discount γ.
+    pub gamma: f32,
+    /// GAE λ.
+    pub lambda: f32,
+    /// Target KL; the update stops once a minibatch's approx-KL exceeds `kl_stop · target_kl`.
+    pub target_kl: f32,
+    /// Multiplier of `target_kl` for early stopping.
+    pub kl_stop: f32,
+    /// Epochs of a full run.
+    pub epochs: usize,
+}
+
+impl Default for PpoConfig {
+    fn default() -> Self {
+        Self {
+            n_envs: 20,
+            steps_per_epoch: 20_000,
+            minibatch: 1024,
+            passes: 3,
+            clip: 0.2,
+            lr: 3e-4,
+            gamma: 0.99,
+            lambda: 0.97,
+            target_kl: 0.15,
+            kl_stop: 1.5,
+            epochs: 2000,
+        }
+    }
+}
+
+/// One training run's resolved configuration.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainConfig {
+    /// The task trained on.
+    pub task: String,
+    /// Seed of weights, env draws and minibatch order.
+    pub seed: u64,
+    /// The policy.
+    pub model: ModelConfig,
+    /// PPO settings.
+    pub ppo: PpoConfig,
+}
+
+impl TrainConfig {
+    /// Checks values and divisibility against each other and against the task; names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        self.model.validate()?;
+        let p = &self.ppo;
+        let t = task::make(&self.task).map_err(|e| e.to_string())?;
+        if p.n_envs == 0 || p.steps_per_epoch == 0 || p.minibatch == 0 || p.passes == 0 {
+            return Err("ppo.n_envs, ppo.steps_per_epoch, ppo.minibatch and ppo.passes must be at least 1".into());
+        }
+        if !p.steps_per_epoch.is_multiple_of(p.n_envs) {
+            return Err(format!(
+                "ppo.steps_per_epoch ({}) must be divisible by ppo.n_envs ({})",
+                p.steps_per_epoch, p.n_envs
+            ));
+        }
+        if p.minibatch > p.steps_per_epoch {
+            return Err(format!("ppo.minibatch ({}) exceeds ppo.steps_per_epoch ({})", p.minibatch, p.steps_per_epoch));
+        }
+        let finite =
+            [p.clip, p.gamma, p.lambda, p.target_kl, p.kl_stop].iter().all(|v| v.is_finite()) && p.lr.is_finite();
+        if !finite
+            || p.lr <= 0.0
+            || !(0.0..=1.0).contains(&p.gamma)
+            || !(0.0..=1.0).contains(&p.lambda)
+            || p.clip <= 0.0
+        {
+            return Err("ppo: need lr > 0, 0 <= gamma, lambda <= 1, clip > 0 and finite values".into());
+        }
+        let info = t.info();
+        let m = &self.model;
+        let want = [
+            ("model.plan_dim", m.plan_dim, info.layout.dim()),
+            ("model.obs_dim", m.obs_dim, t.spec().observation.dim()),
+            ("model.act_dim", m.act_dim, t.spec().action.dim()),
+            ("model.max_len", m.max_len, info.plan.max_len),
+        ];
+        for (name, got, expected) in want {
+            if got != expected {
+                return Err(format!("{name} is {got}, but task {} needs {expected}", self.task));
+            }
+        }
+        let flat = match m.model {
+            Arch::Gc => t.spec().observation.dim() + info.goal_dim,
+            Arch::Sgc => t.spec().observation.dim() + info.layout.dim(),
+            _ => m.flat_dim,
+        };
+        if m.flat_dim != flat {
+            return Err(format!("model.flat_dim is {}, but {:?} on {} needs {flat}", m.flat_dim, m.model, self.task));
+        }
+        Ok(())
+    }
+}
+
+/// What one epoch measured (the fields of `metrics.jsonl`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EpochMetrics {
+    /// Epochs completed, this one included.
+    pub epoch: usize,
+    /// Env steps so far.
+    pub env_steps: u64,
+    /// Env steps per second of this epoch (rollout and update).
+    pub sps: f64,
+    /// Mean return of the episodes that ended this epoch.
+    pub return_mean: f64,
+    /// Fraction of those episodes that succeeded.
+    pub success_rate: f64,
+    /// Mean of `farthest / (N - 1)` at the end of those episodes.
+    pub match_frac: f64,
+    /// Mean clipped-surrogate loss over the gradient steps taken.
+    pub policy_loss: f64,
+    /// Mean value loss.
+    pub value_loss: f64,
+    /// Mean approx-KL.
+    pub approx_kl: f64,
+    /// Mean fraction of clipped ratios.
+    pub clipfrac: f64,
+    /// Entropy of the action distribution.
+    pub entropy: f64,
+    /// Explained variance of the values before the update.
+    pub explained_variance: f64,
+    /// Wall-clock seconds of training so far.
+    pub wall_s: f64,
+}
+
+/// Policy inputs of a set of envs, as plain vectors.
+pub struct Inputs {
+    /// `[N, k·F]` frames.
+    pub frames: Vec<f32>,
+    /// `[N, k]` frame masks.
+    pub mask: Vec<bool>,
+    /// `[N, flat_dim]` GC/SGC input.
+    pub flat: Vec<f32>,
+}
+
+/// Gathers the policy inputs of `envs` with their current observations.
+pub fn gather_inputs(arch: Arch, envs: &[TrajectoryEnv], obs: &[TrajObs]) -> Inputs {
+    let mut inp = Inputs { frames: Vec::new(), mask: Vec::new(), flat: Vec::new() };
+    for (env, o) in envs.iter().zip(obs) {
+        inp.frames.extend_from_slice(&o.frames);
+        inp.mask.extend_from_slice(&o.frame_mask);
+        match arch {
+            Arch::Gc => inp.flat.extend(env.gc_input()),
+            Arch::Sgc => inp.flat.extend(env.sgc_input()),
+            _ => {}
+        }
+    }
+    inp
+}
+
+/// Builds the model's step input for `n` samples.
+pub fn step_input(cfg: &ModelConfig, inp: Inputs, plan_of: Vec<usize>, device: &Device) -> StepInput {
+    let n = plan_of.len();
+    let flat = (!inp.flat.is_empty()).then(|| tensor2(inp.flat, n, cfg.flat_dim, device));
+    StepInput { frames: FrameBatch::new(inp.frames, inp.mask, plan_of, cfg.k, device), flat }
+}
+
+fn host(t: Tensor<1>) -> Vec<f32> {
+    t.into_data().iter::<f32>().collect()
+}
+
+/// An epoch's transitions, the plans they refer to by id, and episode statistics.
+type Collected = (Buffer, Vec<Vec<Vec<f32>>>, EpochEpisodes);
+
+/// The epoch's transitions, sample `s = t·n_envs + env`.
+struct Buffer {
+    frames: Vec<f32>,
+    mask: Vec<bool>,
+    flat: Vec<f32>,
+    actions: Vec<f32>,
+    logp: Vec<f32>,
+    plan_id: Vec<usize>,
+    traj: Vec<math::Trajectory>,
+}
+
+/// A PPO run in memory: networks, optimiser state and counters.
+pub struct Trainer {
+    cfg: TrainConfig,
+    device: Device,
+    net: ActorCritic,
+    optim: ModuleOptimizer,
+    epoch: usize,
+    env_steps: u64,
+    wall_s: f64,
+}
+
+impl Trainer {
+    /// A fresh run; `device` is the inference device (training uses its autodiff form).
+    pub fn new(cfg: TrainConfig, device: &Device) -> Result<Self, String> {
+        cfg.validate()?;
+        let device = device.clone().autodiff();
+        let net = ActorCritic::new(&cfg.model, cfg.seed, &device);
+        Ok(Self { cfg, device, net, optim: AdamConfig::new().init(), epoch: 0, env_steps: 0, wall_s: 0.0 })
+    }
+
+    /// Continues a run from its latest checkpoint and optimiser state.
+    pub fn resume(
+        cfg: TrainConfig,
+        device: &Device,
+        latest: &[u8],
+        optimizer: &[u8],
+        progress: &Progress,
+    ) -> Result<Self, String> {
+        let mut t = Self::new(cfg, device)?;
+        let ck = Checkpoint::from_bytes(latest, &t.device).map_err(|e| e.to_string())?;
+        if ck.header.model != t.cfg.model {
+            return Err("the checkpoint's model config differs from the run's config".into());
+        }
+        t.net = ck.net.train();
+        let record = OptimizerRecord::from_bytes(burn::tensor::Bytes::from_bytes_vec(optimizer.to_vec()))
+            .map_err(|e| format!("optimizer state: {e:?}"))?;
+        t.optim = AdamConfig::new().init().load_record(record);
+        t.epoch = progress.epoch;
+        t.env_steps = progress.env_steps;
+        t.wall_s = progress.wall_s;
+        Ok(t)
+    }
+
+    /// The resolved configuration.
+    pub fn config(&self) -> &TrainConfig {
+        &self.cfg
+    }
+
+    /// Epochs completed.
+    pub fn epoch(&self) -> usize {
+        self.epoch
+    }
+
+    /// Counters to store beside the checkpoint for `resume`.
+    pub fn progress(&self) -> Progress {
+        Progress { epoch: self.epoch, env_steps: self.env_steps, wall_s: self.wall_s }
+    }
+
+    /// The current policy as a checkpoint (inference weights and header).
+    pub fn checkpoint(&self, extra: serde_json::Value) -> Result<Checkpoint, TaskError> {
+        let t = task::make(&self.cfg.task)?;
+        Ok(Checkpoint {
+            header: CheckpointHeader {
+                format_version: FORMAT_VERSION,
+                model: self.cfg.model.clone(),
+                task: self.cfg.task.clone(),
+                obs_names: t.spec().observation_names.iter().map(|s| s.to_string()).collect(),
+                plan_layout: t.info().layout.names.iter().map(|s| s.to_string()).collect(),
+                extra,
+            },
+            net: self.net.valid(),
+        })
+    }
+
+    /// The optimiser state, serialised.
+    pub fn optimizer_bytes(&self) -> Result<Vec<u8>, String> {
+        self.optim.to_record().into_bytes().map(|b| b.to_vec()).map_err(|e| format!("{e:?}"))
+    }
+
+    /// Collects one epoch of experience and updates the policy on it.
+    pub fn run_epoch(&mut self) -> Result<EpochMetrics, String> {
+        let start = web_time::Instant::now();
+        let (buffer, plans, stats) = self.collect()?;
+        let update = self.update(buffer, &plans)?;
+        self.epoch += 1;
+        self.env_steps += self.cfg.ppo.steps_per_epoch as u64;
+        let secs = start.elapsed().as_secs_f64();
+        self.wall_s += secs;
+        Ok(EpochMetrics {
+            epoch: self.epoch,
+            env_steps: self.env_steps,
+            sps: self.cfg.ppo.steps_per_epoch as f64 / secs,
+            return_mean: stats.return_mean,
+            success_rate: stats.success_rate,
+            match_frac: stats.match_frac,
+            policy_loss: update.policy_loss,
+            value_loss: update.value_loss,
+            approx_kl: update.approx_kl,
+            clipfrac: update.clipfrac,
+            entropy: update.entropy,
+            explained_variance: update.explained_variance,
+            wall_s: self.wall_s,
+        })
+    }
+
+    /// Seeds of this run's epoch `e`, env `i`, episode `j`: above [`TRAIN_SEED_BASE`], so never an eval seed.
+    fn env_seed(&self, env: usize, episode: usize) -> u64 {
+        let n = self.cfg.ppo.n_envs as u64;
+        let per_epoch = (self.cfg.ppo.steps_per_epoch as u64 / n).max(1);
+        let mixed = self.cfg.seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 40;
+        TRAIN_SEED_BASE
+            + mixed * (1 << 40) % (1 << 60)
+            + ((self.epoch as u64 * n + env as u64) * per_epoch + episode as u64)
+    }
+
+    fn collect(&mut self) -> Result<Collected, String> {
+        let p = self.cfg.ppo.clone();
+        let m = self.cfg.model.clone();
+        let steps = p.steps_per_epoch / p.n_envs;
+        let net = self.net.valid();
+        let infer = self.device.clone().inner();
+        let mut rng = crate::rng(self.cfg.seed ^ (self.epoch as u64).wrapping_mul(0xa076_1d64_78bd_642f));
+        let traj_cfg = TrajConfig { k: m.k, prev_action: m.prev_action, early_success: false };
+        let mut envs: Vec<TrajectoryEnv> = Vec::with_capacity(p.n_envs);
+        let mut obs = Vec::with_capacity(p.n_envs);
+        let mut episodes = vec![0usize; p.n_envs];
+        for i in 0..p.n_envs {
+            let mut env = TrajectoryEnv::new(task::make(&self.cfg.task).map_err(|e| e.to_string())?, traj_cfg.clone());
+            obs.push(env.reset(self.env_seed(i, 0)).map_err(|e| e.to_string())?);
+            envs.push(env);
+        }
+        // Every plan of the epoch gets an id; samples refer to their plan by it.
+        let mut plans: Vec<Vec<Vec<f32>>> = envs.iter().map(|e| e.plan().tokens.clone()).collect();
+        let mut plan_of_env: Vec<usize> = (0..p.n_envs).collect();
+        let mut cache = prefill(&net, &plans, &plan_of_env, &infer);
+        let n = p.n_envs;
+        let mut buf = Buffer {
+            frames: Vec::with_capacity(steps * n * m.k * m.frame_dim()),
+            mask: Vec::with_capacity(steps * n * m.k),
+            flat: Vec::new(),
+            actions: Vec::with_capacity(steps * n * m.act_dim),
+            logp: Vec::with_capacity(steps * n),
+            plan_id: Vec::with_capacity(steps * n),
+            traj: vec![math::Trajectory::default(); n],
+        };
+        let std: Vec<f32> = host(net.log_std()).iter().map(|l| l.exp()).collect();
+        let log_std = host(net.log_std());
+        let mut stats = EpisodeStats::default();
+        let mut ep_return = vec![0.0f64; n];
+        for _t in 0..steps {
+            let inp = gather_inputs(m.model, &envs, &obs);
+            buf.frames.extend_from_slice(&inp.frames);
+            buf.mask.extend_from_slice(&inp.mask);
+            buf.flat.extend_from_slice(&inp.flat);
+            let out = net.forward(&cache, &step_input(&m, inp, (0..n).collect(), &infer), false);
+            let mean = out.mean.into_data().iter::<f32>().collect::<Vec<f32>>();
+            let values = host(out.value);
+            let mut actions = vec![0.0f32; n * m.act_dim];
+            for i in 0..n {
+                let mut lp = 0.0f32;
+                for a in 0..m.act_dim {
+                    let z: f32 = StandardNormal.sample(&mut rng);
+                    actions[i * m.act_dim + a] = mean[i * m.act_dim + a] + std[a] * z;
+                    lp += -0.5 * z * z - log_std[a] - 0.5 * (2.0 * std::f32::consts::PI).ln();
+                }
+                buf.logp.push(lp);
+                buf.plan_id.push(plan_of_env[i]);
+                buf.traj[i].values.push(values[i]);
+            }
+            buf.actions.extend_from_slice(&actions);
+            let results = step_all(&mut envs, &actions, m.act_dim)?;
+            let mut ended = Vec::new();
+            for (i, (o, r)) in results.into_iter().enumerate() {
+                buf.traj[i].rewards.push(r.reward);
+                buf.traj[i].terminated.push(r.terminated);
+                buf.traj[i].episode_end.push(r.terminated || r.truncated);
+                ep_return[i] += r.reward as f64;
+                obs[i] = o;
+                if r.terminated || r.truncated {
+                    let ms = envs[i].match_state();
+                    stats.record(
+                        ep_return[i],
+                        r.info.success,
+                        ms.farthest as f64 / (envs[i].plan().full.len().max(2) - 1) as f64,
+                    );
+                    ep_return[i] = 0.0;
+                    ended.push(i);
+                }
+            }
+            // V(final obs) of ended episodes, with their old plans, before the envs reset.
+            let next_values = values_of(&net, &cache, &m, &envs, &obs, &infer);
+            for (tr, v) in buf.traj.iter_mut().zip(next_values) {
+                tr.next_values.push(v);
+            }
+            if !ended.is_empty() {
+                for &i in &ended {
+                    episodes[i] += 1;
+                    obs[i] = envs[i].reset(self.env_seed(i, episodes[i])).map_err(|e| e.to_string())?;
+                    plans.push(envs[i].plan().tokens.clone());
+                    plan_of_env[i] = plans.len() - 1;
+                }
+                cache = prefill(&net, &plans, &plan_of_env, &infer);
+                // The value of the next step's observation is recomputed with the new plans next step.
+            }
+        }
+        // The epoch cut is a truncation: the last next_value is V(current obs), already stored.
+        for tr in buf.traj.iter_mut() {
+            if let Some(last) = tr.episode_end.last_mut() {
+                *last = true;
+            }
+        }
+        Ok((buf, plans, stats.finish()))
+    }
+
+    fn update(&mut self, buf: Buffer, plans: &[Vec<Vec<f32>>]) -> Result<UpdateStats, String> {
+        let p = self.cfg.ppo.clone();
+        let m = self.cfg.model.clone();
+        let n = p.n_envs;
+        let total = buf.logp.len();
+        let steps = total / n;
+        // Per-env GAE, then back to sample order s = t·n + i.
+        let mut adv = vec![0.0f32; total];
+        let mut ret = vec![0.0f32; total];
+        let mut values = vec![0.0f32; total];
+        for (i, tr) in buf.traj.iter().enumerate() {
+            let (a, r) = math::gae(tr, p.gamma, p.lambda);
+            for t in 0..steps {
+                adv[t * n + i] = a[t];
+                ret[t * n + i] = r[t];
+                values[t * n + i] = tr.values[t];
+            }
+        }
+        let explained_variance = math::explained_variance(&values, &ret) as f64;
+        math::normalize(&mut adv);
+        let mut rng = crate::rng(self.cfg.seed ^ 0x5eed ^ (self.epoch as u64).wrapping_mul(0x2545_f491_4f6c_dd1d));
+        let mut order: Vec<usize> = (0..total).collect();
+        order.shuffle(&mut rng);
+        let mut cursor = 0;
+        let per_pass = total.div_ceil(p.minibatch);
+        let (mut pl, mut vl, mut kl, mut cf, mut count) = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0usize);
+        let fd = m.k * m.frame_dim();
+        'passes: for _ in 0..p.passes {
+            for _ in 0..per_pass {
+                // Consecutive slices of one permutation; re-permute when a slice would overrun.
+                if cursor + p.minibatch > total {
+                    order.shuffle(&mut rng);
+                    cursor = 0;
+                }
+                let idx = &order[cursor..cursor + p.minibatch];
+                cursor += p.minibatch;
+                let mut local: Vec<usize> = Vec::new();
+                let mut remap = std::collections::HashMap::new();
+                let plan_of: Vec<usize> = idx
+                    .iter()
+                    .map(|&s| {
+                        *remap.entry(buf.plan_id[s]).or_insert_with(|| {
+                            local.push(buf.plan_id[s]);
+                            local.len() - 1
+                        })
+                    })
+                    .collect();
+                let inp = Inputs {
+                    frames: idx.iter().flat_map(|&s| buf.frames[s * fd..(s + 1) * fd].iter().copied()).collect(),
+                    mask: idx.iter().flat_map(|&s| buf.mask[s * m.k..(s + 1) * m.k].iter().copied()).collect(),
+                    flat: if buf.flat.is_empty() {
+                        Vec::new()
+                    } else {
+                        idx.iter()
+                            .flat_map(|&s| buf.flat[s * m.flat_dim..(s + 1) * m.flat_dim].iter().copied())
+                            .collect()
+                    },
+                };
+                let refs: Vec<&[Vec<f32>]> = local.iter().map(|&u| plans[u].as_slice()).collect();
+                let plan_batch = PlanBatch::new(&refs, 0, &self.device);
+                let input = step_input(&m, inp, plan_of, &self.device);
+                let b = idx.len();
+                let actions = tensor2(
+                    idx.iter().flat_map(|&s| buf.actions[s * m.act_dim..(s + 1) * m.act_dim].iter().copied()).collect(),
+                    b,
+                    m.act_dim,
+                    &self.device,
+                );
+                let vec1 = |v: Vec<f32>| Tensor::<1>::from_data(TensorData::new(v, [b]), &self.device);
+                let logp_old_h: Vec<f32> = idx.iter().map(|&s| buf.logp[s]).collect();
+                let logp_old = vec1(logp_old_h.clone());
+                let adv_t = vec1(idx.iter().map(|&s| adv[s]).collect());
+                let ret_t = vec1(idx.iter().map(|&s| ret[s]).collect());
+                let out = self.net.forward(&self.net.prefill(&plan_batch), &input, false);
+                let logp = self.net.log_prob(out.mean, actions);
+                let logp_h = host(logp.clone().inner());
+                let mb_kl = math::approx_kl(&logp_h, &logp_old_h);
+                if mb_kl > p.kl_stop * p.target_kl {
+                    break 'passes;
+                }
+                let ratio = (logp - logp_old).exp();
+                let surr = (ratio.clone() * adv_t.clone()).min_pair(ratio.clamp(1.0 - p.clip, 1.0 + p.clip) * adv_t);
+                let policy_loss = surr.mean().neg();
+                let value_loss = (out.value - ret_t).powi_scalar(2).mean();
+                pl += host(policy_loss.clone().inner())[0] as f64;
+                vl += host(value_loss.clone().inner())[0] as f64;
+                kl += mb_kl as f64;
+                cf += math::clip_fraction(&logp_h, &logp_old_h, p.clip) as f64;
+                count += 1;
+                let grads = GradientsParams::from_grads((policy_loss + value_loss).backward(), &self.net);
+                self.net = self.optim.step(p.lr, self.net.clone(), grads);
+            }
+        }
+        let c = count.max(1) as f64;
+        let entropy = host(self.net.entropy().inner())[0] as f64;
+        Ok(UpdateStats {
+            policy_loss: pl / c,
+            value_loss: vl / c,
+            approx_kl: kl / c,
+            clipfrac: cf / c,
+            entropy,
+            explained_variance,
+        })
+    }
+}
+
+/// The counters a resumed run continues from.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Progress {
+    /// Epochs completed.
+    pub epoch: usize,
+    /// Env steps so far.
+    pub env_steps: u64,
+    /// Wall-clock seconds so far.
+    pub wall_s: f64,
+}
+
+struct UpdateStats {
+    policy_loss: f64,
+    value_loss: f64,
+    approx_kl: f64,
+    clipfrac: f64,
+    entropy: f64,
+    explained_variance: f64,
+}
+
+#[derive(Default)]
+struct EpisodeStats {
+    returns: Vec<f64>,
+    successes: usize,
+    match_frac: f64,
+}
+
+impl EpisodeStats {
+    fn record(&mut self, ret: f64, success: bool, frac: f64) {
+        self.returns.push(ret);
+        self.successes += success as usize;
+        self.match_frac += frac;
+    }
+
+    fn finish(self) -> EpochEpisodes {
+        let n = self.returns.len().max(1) as f64;
+        EpochEpisodes {
+            return_mean: self.returns.iter().sum::<f64>() / n,
+            success_rate: self.successes as f64 / n,
+            match_frac: self.match_frac / n,
+        }
+    }
+}
+
+struct EpochEpisodes {
+    return_mean: f64,
+    success_rate: f64,
+    match_frac: f64,
+}
+
+fn prefill(net: &ActorCritic, plans: &[Vec<Vec<f32>>], plan_of_env: &[usize], device: &Device) -> PolicyCache {
+    let refs: Vec<&[Vec<f32>]> = plan_of_env.iter().map(|&u| plans[u].as_slice()).collect();
+    net.prefill(&PlanBatch::new(&refs, 0, device))
+}
+
+fn values_of(
+    net: &ActorCritic,
+    cache: &PolicyCache,
+    m: &ModelConfig,
+    envs: &[TrajectoryEnv],
+    obs: &[TrajObs],
+    device: &Device,
+) -> Vec<f32> {
+    let inp = gather_inputs(m.model, envs, obs);
+    host(net.forward(cache, &step_input(m, inp, (0..envs.len()).collect(), device), false).value)
+}
+
+type Stepped = (TrajObs, crate::env::StepResult);
+
+/// Steps every env with its slice of `actions`; in parallel where rayon is on.
+fn step_all(envs: &mut [TrajectoryEnv], actions: &[f32], act_dim: usize) -> Result<Vec<Stepped>, String> {
+    #[cfg(feature = "parallel")]
+    {
+        use rayon::prelude::*;
+        envs.par_iter_mut()
+            .zip(actions.par_chunks(act_dim))
+            .map(|(e, a)| e.step(a).map_err(|e| e.to_string()))
+            .collect()
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        envs.iter_mut().zip(actions.chunks(act_dim)).map(|(e, a)| e.step(a).map_err(|e| e.to_string())).collect()
+    }
+}
+

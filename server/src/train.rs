@@ -1,0 +1,223 @@
+//! `tr2 train`: TOML configs with `--set` overrides, resumable run folders,
+//! metrics logs and the `latest` / `best_return` / `best_success` checkpoints.
+//!
+//! A run folder holds `config.toml` (resolved), `metrics.jsonl`, `metrics.csv`,
+//! `latest.safetensors`, `optimizer.bin`, `best_*.safetensors`, and
+//! `progress.json`, written last after each epoch: it is the commit point that
+//! `--resume` continues from.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use anyhow::{Context, Result, bail};
+use serde::{Deserialize, Serialize};
+use tr2_core::ppo::{EpochMetrics, Progress, TrainConfig, Trainer};
+
+/// Reads a config file and applies `key.path=value` overrides (values in TOML syntax, else strings).
+pub fn load_config(path: &Path, overrides: &[String], seed: Option<u64>) -> Result<TrainConfig> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading config {}", path.display()))?;
+    let mut table: toml::Table =
+        toml::from_str(&text).with_context(|| format!("config {} is not valid TOML", path.display()))?;
+    for o in overrides {
+        let (key, raw) = o.split_once('=').with_context(|| format!("--set {o}: expected key=value"))?;
+        let value = toml::from_str::<toml::Table>(&format!("v = {raw}"))
+            .ok()
+            .and_then(|mut t| t.remove("v"))
+            .unwrap_or_else(|| toml::Value::String(raw.to_string()));
+        set_path(&mut table, key.trim(), value).with_context(|| format!("--set {o}"))?;
+    }
+    if let Some(seed) = seed {
+        table.insert("seed".into(), toml::Value::Integer(seed as i64));
+    }
+    let cfg: TrainConfig = toml::Value::Table(table).try_into().context("config does not match the expected fields")?;
+    cfg.validate().map_err(anyhow::Error::msg).context("invalid config")?;
+    Ok(cfg)
+}
+
+fn set_path(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<()> {
+    let mut parts = key.split('.').peekable();
+    let mut t = table;
+    while let Some(part) = parts.next() {
+        if parts.peek().is_none() {
+            if !t.contains_key(part) {
+                bail!("unknown key `{key}`");
+            }
+            t.insert(part.to_string(), value);
+            return Ok(());
+        }
+        t = t.get_mut(part).and_then(|v| v.as_table_mut()).with_context(|| format!("unknown key `{key}`"))?;
+    }
+    bail!("empty key")
+}
+
+/// The best values seen so far, for the `best_*` checkpoints.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+struct Best {
+    best_return: Option<f64>,
+    best_success: Option<f64>,
+}
+
+/// Writes `bytes` to `path` atomically (temp file, then rename).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("renaming to {}", path.display()))?;
+    Ok(())
+}
+
+const CSV_HEADER: &str = "epoch,env_steps,sps,return_mean,success_rate,match_frac,policy_loss,value_loss,approx_kl,clipfrac,entropy,explained_variance,wall_s";
+
+fn csv_line(m: &EpochMetrics) -> String {
+    format!(
+        "{},{},{:.1},{:.4},{:.4},{:.4},{:.6},{:.6},{:.6},{:.4},{:.4},{:.4},{:.1}",
+        m.epoch,
+        m.env_steps,
+        m.sps,
+        m.return_mean,
+        m.success_rate,
+        m.match_frac,
+        m.policy_loss,
+        m.value_loss,
+        m.approx_kl,
+        m.clipfrac,
+        m.entropy,
+        m.explained_variance,
+        m.wall_s
+    )
+}
+
+/// What to train and where.
+pub struct TrainArgs {
+    /// The experiment config (ignored on `--resume`, which uses the run's own).
+    pub config: Option<PathBuf>,
+    /// The run folder.
+    pub run_dir: PathBuf,
+    /// Seed override.
+    pub seed: Option<u64>,
+    /// `--set` overrides.
+    pub overrides: Vec<String>,
+    /// Continue the run in `run_dir`.
+    pub resume: bool,
+    /// Stop after this many more epochs (default: until `ppo.epochs`).
+    pub max_epochs: Option<usize>,
+    /// Show a progress bar.
+    pub progress: bool,
+}
+
+/// Runs (or resumes) a training run until `ppo.epochs`, `max_epochs` more epochs, or Ctrl-C.
+pub fn train(args: &TrainArgs, out: &mut dyn Write, stop: Arc<AtomicBool>) -> Result<()> {
+    let dir = &args.run_dir;
+    let device = crate::bench::device();
+    let (mut trainer, mut best) = if args.resume {
+        let cfg_path = dir.join("config.toml");
+        let cfg = load_config(&cfg_path, &args.overrides, None)?;
+        let progress: Progress = serde_json::from_slice(
+            &std::fs::read(dir.join("progress.json")).context("no progress.json: nothing to resume")?,
+        )?;
+        let latest = std::fs::read(dir.join("latest.safetensors"))?;
+        let optim = std::fs::read(dir.join("optimizer.bin"))?;
+        let best: Best =
+            std::fs::read(dir.join("best.json")).ok().and_then(|b| serde_json::from_slice(&b).ok()).unwrap_or_default();
+        truncate_metrics(dir, progress.epoch)?;
+        (Trainer::resume(cfg, &device, &latest, &optim, &progress).map_err(anyhow::Error::msg)?, best)
+    } else {
+        let Some(config) = &args.config else { bail!("--config is required for a new run") };
+        let cfg = load_config(config, &args.overrides, args.seed)?;
+        if dir.join("progress.json").exists() {
+            bail!("{} already holds a run; use --resume or another --run-dir", dir.display());
+        }
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        write_atomic(&dir.join("config.toml"), toml::to_string_pretty(&cfg)?.as_bytes())?;
+        std::fs::write(dir.join("metrics.csv"), format!("{CSV_HEADER}\n"))?;
+        std::fs::write(dir.join("metrics.jsonl"), "")?;
+        (Trainer::new(cfg, &device).map_err(anyhow::Error::msg)?, Best::default())
+    };
+    let total = trainer.config().ppo.epochs;
+    let last = args.max_epochs.map_or(total, |m| (trainer.epoch() + m).min(total));
+    let bar = if args.progress { indicatif::ProgressBar::new(total as u64) } else { indicatif::ProgressBar::hidden() };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:30} epoch {pos}/{len} eta {eta} {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar.set_position(trainer.epoch() as u64);
+    while trainer.epoch() < last && !stop.load(Ordering::SeqCst) {
+        let m = trainer.run_epoch().map_err(anyhow::Error::msg)?;
+        append(&dir.join("metrics.jsonl"), &(serde_json::to_string(&m)? + "\n"))?;
+        append(&dir.join("metrics.csv"), &(csv_line(&m) + "\n"))?;
+        let extra = serde_json::json!({"epoch": m.epoch, "env_steps": m.env_steps, "return_mean": m.return_mean, "success_rate": m.success_rate, "seed": trainer.config().seed});
+        let ck = trainer.checkpoint(extra)?;
+        let bytes = ck.to_bytes()?;
+        write_atomic(&dir.join("latest.safetensors"), &bytes)?;
+        if best.best_return.is_none_or(|b| m.return_mean > b) {
+            best.best_return = Some(m.return_mean);
+            write_atomic(&dir.join("best_return.safetensors"), &bytes)?;
+        }
+        if best.best_success.is_none_or(|b| m.success_rate > b) {
+            best.best_success = Some(m.success_rate);
+            write_atomic(&dir.join("best_success.safetensors"), &bytes)?;
+        }
+        write_atomic(&dir.join("best.json"), &serde_json::to_vec(&best)?)?;
+        write_atomic(&dir.join("optimizer.bin"), &trainer.optimizer_bytes().map_err(anyhow::Error::msg)?)?;
+        write_atomic(&dir.join("progress.json"), &serde_json::to_vec(&trainer.progress())?)?;
+        bar.set_position(m.epoch as u64);
+        let msg = format!(
+            "steps {} {:.0} sps return {:.1} success {:.1}%",
+            m.env_steps,
+            m.sps,
+            m.return_mean,
+            100.0 * m.success_rate
+        );
+        bar.set_message(msg.clone());
+        if !args.progress {
+            writeln!(out, "epoch {} {msg}", m.epoch)?;
+        }
+    }
+    bar.finish_and_clear();
+    let why = if stop.load(Ordering::SeqCst) { "stopped by Ctrl-C" } else { "done" };
+    writeln!(
+        out,
+        "{why} after epoch {} ({} env steps); resume with --resume --run-dir {}",
+        trainer.epoch(),
+        trainer.progress().env_steps,
+        dir.display()
+    )?;
+    Ok(())
+}
+
+fn append(path: &Path, line: &str) -> Result<()> {
+    let mut f = std::fs::OpenOptions::new().append(true).create(true).open(path)?;
+    f.write_all(line.as_bytes())?;
+    Ok(())
+}
+
+/// Drops metric lines past the last committed epoch (a run killed mid-epoch may have written them).
+fn truncate_metrics(dir: &Path, epochs: usize) -> Result<()> {
+    let text = std::fs::read_to_string(dir.join("metrics.jsonl")).unwrap_or_default();
+    let kept: Vec<&str> = text.lines().take(epochs).collect();
+    let mut jsonl = kept.join("\n");
+    if !jsonl.is_empty() {
+        jsonl.push('\n');
+    }
+    write_atomic(&dir.join("metrics.jsonl"), jsonl.as_bytes())?;
+    let mut csv = format!("{CSV_HEADER}\n");
+    for line in kept {
+        let m: EpochMetrics = serde_json::from_str(line)?;
+        csv.push_str(&(csv_line(&m) + "\n"));
+    }
+    write_atomic(&dir.join("metrics.csv"), csv.as_bytes())?;
+    Ok(())
+}
+
+/// Sets up Ctrl-C to finish the current epoch and stop (a second Ctrl-C is left to the OS).
+pub fn stop_on_ctrl_c() -> Arc<AtomicBool> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    let _ = ctrlc::set_handler(move || {
+        if flag.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+    });
+    stop
+}
