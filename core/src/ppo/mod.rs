@@ -620,4 +620,3 @@ fn step_all(envs: &mut [TrajectoryEnv], actions: &[f32], act_dim: usize) -> Resu
         envs.iter_mut().zip(actions.chunks(act_dim)).map(|(e, a)| e.step(a).map_err(|e| e.to_string())).collect()
     }
 }
-
