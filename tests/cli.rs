@@ -86,3 +86,81 @@ fn unknown_tasks_and_bad_numbers_are_clear_errors() {
     let err = tr2(&["eval", "--task", "box-pusher", "--episodes", "0"]).unwrap_err();
     assert!(err.contains("at least 1"), "{err}");
 }
+
+#[test]
+fn train_resume_and_eval_a_checkpoint() {
+    let dir = std::env::temp_dir().join(format!("tr2-train-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    let config = concat!(env!("CARGO_MANIFEST_DIR"), "/../server/configs/box-pusher-gpt2.toml");
+    let run = dir.join("run");
+    let run_s = run.to_str().unwrap();
+    let small = [
+        "--set",
+        "ppo.n_envs=2",
+        "--set",
+        "ppo.steps_per_epoch=400",
+        "--set",
+        "ppo.minibatch=200",
+        "--set",
+        "ppo.epochs=2",
+    ];
+    let mut args = vec!["train", "--config", config, "--run-dir", run_s, "--no-progress", "--max-epochs", "1"];
+    args.extend(small);
+    let out = tr2(&args).unwrap();
+    assert!(out.contains("done after epoch 1"), "{out}");
+    // A second fresh run into the same folder is refused rather than overwriting it.
+    assert!(tr2(&args).unwrap_err().contains("already holds a run"));
+    let out = tr2(&["train", "--run-dir", run_s, "--resume", "--no-progress"]).unwrap();
+    assert!(out.contains("done after epoch 2"), "{out}");
+    let metrics = std::fs::read_to_string(run.join("metrics.jsonl")).unwrap();
+    assert_eq!(metrics.lines().count(), 2);
+    let first: Value = serde_json::from_str(metrics.lines().next().unwrap()).unwrap();
+    for key in [
+        "epoch",
+        "env_steps",
+        "sps",
+        "return_mean",
+        "success_rate",
+        "match_frac",
+        "policy_loss",
+        "value_loss",
+        "approx_kl",
+        "clipfrac",
+        "entropy",
+        "explained_variance",
+        "wall_s",
+    ] {
+        assert!(first.get(key).is_some(), "metrics.jsonl lacks {key}");
+    }
+    assert_eq!(std::fs::read_to_string(run.join("metrics.csv")).unwrap().lines().count(), 3);
+    for ck in ["latest", "best_return", "best_success"] {
+        assert!(run.join(format!("{ck}.safetensors")).exists(), "{ck}");
+    }
+    let ck = run.join("best_return.safetensors");
+    let v = json(&["eval", "--task", "box-pusher", "--checkpoint", ck.to_str().unwrap(), "--episodes", "2", "--json"]);
+    assert_eq!(v["episodes"], 2);
+    // A folder of run folders evaluates each seed and reports mean ± s.e. across them.
+    std::fs::create_dir_all(dir.join("seeds")).unwrap();
+    for s in ["a", "b"] {
+        std::fs::create_dir_all(dir.join("seeds").join(s)).unwrap();
+        std::fs::copy(&ck, dir.join("seeds").join(s).join("best_return.safetensors")).unwrap();
+    }
+    let v = json(&[
+        "eval",
+        "--task",
+        "box-pusher",
+        "--checkpoint",
+        dir.join("seeds").to_str().unwrap(),
+        "--episodes",
+        "2",
+        "--json",
+    ]);
+    assert_eq!(v["seeds"].as_array().unwrap().len(), 2);
+    // A checkpoint is refused on a task whose layout differs, or when it is damaged.
+    let bad = dir.join("bad.safetensors");
+    std::fs::write(&bad, &std::fs::read(&ck).unwrap()[..100]).unwrap();
+    let err =
+        tr2(&["eval", "--task", "box-pusher", "--checkpoint", bad.to_str().unwrap(), "--episodes", "2"]).unwrap_err();
+    assert!(err.contains("truncated or corrupted"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -155,6 +155,12 @@ enum BenchKind {
         #[arg(long, default_value_t = 1.0)]
         seconds: f64,
     },
+    /// Rollout and update throughput of Box Pusher GPT2 training, and the projected epoch time.
+    Train {
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
     /// Policy step latency (cached vs uncached) and update throughput (shared vs unshared prefix).
     Model {
         /// Print one JSON object.
@@ -267,15 +273,10 @@ where
             Ok(())
         }
         Some(Command::Bench { what: BenchKind::Model { json } }) => {
-            let figures = crate::bench::model_figures(&crate::bench::device());
-            if json {
-                writeln!(out, "{}", serde_json::to_string(&figures)?)?;
-            } else {
-                for (k, v) in &figures {
-                    writeln!(out, "{k:<28} {v:>12.3}")?;
-                }
-            }
-            Ok(())
+            print_figures(&crate::bench::model_figures(&crate::bench::device()), json, out)
+        }
+        Some(Command::Bench { what: BenchKind::Train { json } }) => {
+            print_figures(&crate::bench::train_figures(&crate::bench::device())?, json, out)
         }
     }
 }
@@ -494,6 +495,17 @@ fn eval_checkpoints(
             100.0 * stderr,
             seed + episodes as u64
         )?;
+    }
+    Ok(())
+}
+
+fn print_figures(figures: &std::collections::BTreeMap<String, f64>, json: bool, out: &mut dyn Write) -> Result<()> {
+    if json {
+        writeln!(out, "{}", serde_json::to_string(figures)?)?;
+    } else {
+        for (k, v) in figures {
+            writeln!(out, "{k:<28} {v:>12.3}")?;
+        }
     }
     Ok(())
 }

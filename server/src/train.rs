@@ -221,3 +221,46 @@ pub fn stop_on_ctrl_c() -> Arc<AtomicBool> {
     });
     stop
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn config() -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/box-pusher-gpt2.toml")
+    }
+
+    fn err(overrides: &[&str]) -> String {
+        let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+        format!("{:#}", load_config(&config(), &o, None).unwrap_err())
+    }
+
+    #[test]
+    fn every_shipped_config_resolves() {
+        for name in ["gpt2", "lstm", "gc", "sgc"] {
+            let p = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("configs/box-pusher-{name}.toml"));
+            let cfg = load_config(&p, &[], None).unwrap_or_else(|e| panic!("{name}: {e:#}"));
+            assert_eq!(cfg.ppo.steps_per_epoch, 20_000);
+        }
+    }
+
+    #[test]
+    fn overrides_apply_with_toml_types() {
+        let o = vec!["ppo.lr=1e-4".to_string(), "ppo.epochs=7".into(), "model.timestep_embeddings=false".into()];
+        let cfg = load_config(&config(), &o, Some(9)).unwrap();
+        assert_eq!((cfg.ppo.lr, cfg.ppo.epochs, cfg.model.timestep_embeddings, cfg.seed), (1e-4, 7, false, 9));
+    }
+
+    #[test]
+    fn bad_configs_get_clear_messages() {
+        assert!(err(&["ppo.steps_per_epoch=1001"]).contains("divisible by ppo.n_envs"));
+        assert!(err(&["ppo.minibatch=30000"]).contains("exceeds ppo.steps_per_epoch"));
+        assert!(err(&["ppo.lr=-1"]).contains("lr > 0"));
+        assert!(err(&["model.heads=3"]).contains("divisible by model.heads"));
+        assert!(err(&["model.obs_dim=6"]).contains("task box-pusher needs 4"));
+        assert!(err(&["ppo.learning_rate=1"]).contains("unknown key `ppo.learning_rate`"));
+        assert!(err(&["ppo.lr"]).contains("expected key=value"));
+        assert!(err(&["task=\"nope\""]).contains("unknown task"));
+        assert!(err(&["ppo.epochs=\"many\""]).contains("expected fields"));
+    }
+}

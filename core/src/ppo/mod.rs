@@ -321,6 +321,13 @@ impl Trainer {
         })
     }
 
+    /// Times one epoch's rollout alone (no update, counters unchanged): env steps per second.
+    pub fn rollout_steps_per_second(&mut self) -> Result<f64, String> {
+        let start = web_time::Instant::now();
+        self.collect()?;
+        Ok(self.cfg.ppo.steps_per_epoch as f64 / start.elapsed().as_secs_f64())
+    }
+
     /// Seeds of this run's epoch `e`, env `i`, episode `j`: above [`TRAIN_SEED_BASE`], so never an eval seed.
     fn env_seed(&self, env: usize, episode: usize) -> u64 {
         let n = self.cfg.ppo.n_envs as u64;
