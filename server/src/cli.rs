@@ -409,17 +409,7 @@ fn eval(
     if json {
         writeln!(out, "{}", serde_json::to_string(&report)?)?;
     } else {
-        writeln!(
-            out,
-            "{task_id}: {kind:?} success {:.1}% ± {:.1}% ({}/{} episodes, seeds {}..{}), mean return {:.1}",
-            100.0 * report.success_rate,
-            100.0 * report.stderr,
-            report.successes,
-            report.episodes,
-            seed,
-            seed + episodes as u64,
-            report.return_mean
-        )?;
+        writeln!(out, "{}", summary(&format!("{kind:?}"), &report))?;
     }
     Ok(())
 }
@@ -508,4 +498,19 @@ fn print_figures(figures: &std::collections::BTreeMap<String, f64>, json: bool, 
         }
     }
     Ok(())
+}
+
+/// The one-line human summary of an evaluation.
+fn summary(who: &str, r: &rollout::EvalReport) -> String {
+    format!(
+        "{}: {who} success {:.1}% ± {:.1}% ({}/{} episodes, seeds {}..{}), mean return {:.1}",
+        r.task,
+        100.0 * r.success_rate,
+        100.0 * r.stderr,
+        r.successes,
+        r.episodes,
+        r.seed,
+        r.seed + r.episodes as u64,
+        r.return_mean
+    )
 }

@@ -229,13 +229,47 @@ impl Groups {
     }
 }
 
-/// The transformer body of TR²-GPT2 (actor and critic each own one).
+/// The token embedding shared by the TR² bodies: one Linear per token kind, optional
+/// plan timestep embeddings, and a LayerNorm over every token.
 #[derive(Module, Debug)]
-pub struct Gpt2 {
+pub struct TokenEmbed {
     plan_enc: Linear,
     student_enc: Linear,
     timestep: Option<Embedding>,
     ln_embed: LayerNorm,
+}
+
+impl TokenEmbed {
+    /// Builds the encoders for `cfg`.
+    pub fn new(cfg: &ModelConfig, device: &Device) -> Self {
+        let e = cfg.embed;
+        Self {
+            plan_enc: LinearConfig::new(cfg.plan_dim, e).init(device),
+            student_enc: LinearConfig::new(cfg.frame_dim(), e).init(device),
+            timestep: cfg.timestep_embeddings.then(|| EmbeddingConfig::new(1024, e).init(device)),
+            ln_embed: LayerNormConfig::new(e).with_epsilon(1e-5).init(device),
+        }
+    }
+
+    /// Plan tokens `[U, L, P]` and their timestep ids `[U, L]` → `[U, L, E]`.
+    pub fn plan(&self, values: Tensor<3>, timesteps: Tensor<2, Int>) -> Tensor<3> {
+        let mut x = self.plan_enc.forward(values);
+        if let Some(emb) = &self.timestep {
+            x = x + emb.forward(timesteps);
+        }
+        self.ln_embed.forward(x)
+    }
+
+    /// Frames `[N, k, F]` → `[N, k, E]`.
+    pub fn frames(&self, frames: Tensor<3>) -> Tensor<3> {
+        self.ln_embed.forward(self.student_enc.forward(frames))
+    }
+}
+
+/// The transformer body of TR²-GPT2 (actor and critic each own one).
+#[derive(Module, Debug)]
+pub struct Gpt2 {
+    embed: TokenEmbed,
     blocks: Vec<Block>,
     ln_f: LayerNorm,
 }
@@ -248,27 +282,10 @@ impl Gpt2 {
     pub fn new(cfg: &ModelConfig, device: &Device) -> Self {
         let e = cfg.embed;
         Self {
-            plan_enc: LinearConfig::new(cfg.plan_dim, e).init(device),
-            student_enc: LinearConfig::new(cfg.frame_dim(), e).init(device),
-            timestep: cfg.timestep_embeddings.then(|| EmbeddingConfig::new(1024, e).init(device)),
-            ln_embed: LayerNormConfig::new(e).with_epsilon(1e-5).init(device),
+            embed: TokenEmbed::new(cfg, device),
             blocks: (0..cfg.layers).map(|_| Block::new(e, cfg.heads, device)).collect(),
             ln_f: LayerNormConfig::new(e).with_epsilon(1e-5).init(device),
         }
-    }
-
-    /// Plan tokens `[U, L, P]` → embedded `[U, L, E]` (encoder, timestep embedding, LayerNorm).
-    fn embed_plan(&self, plans: &PlanBatch) -> Tensor<3> {
-        let mut x = self.plan_enc.forward(plans.values.clone());
-        if let Some(emb) = &self.timestep {
-            x = x + emb.forward(plans.timesteps.clone());
-        }
-        self.ln_embed.forward(x)
-    }
-
-    /// Frames `[N, k, F]` → embedded `[N, k, E]`.
-    fn embed_frames(&self, frames: &FrameBatch) -> Tensor<3> {
-        self.ln_embed.forward(self.student_enc.forward(frames.frames.clone()))
     }
 
     /// Runs the plans through every layer and keeps each layer's keys and values.
@@ -288,7 +305,7 @@ impl Gpt2 {
             }
         }
         let bias: Tensor<4> = Tensor::from_data(TensorData::new(bias, [u, 1, l, l]), &device);
-        let mut x = self.embed_plan(plans);
+        let mut x = self.embed.plan(plans.values.clone(), plans.timesteps.clone());
         let mut layers = Vec::with_capacity(self.blocks.len());
         for (i, block) in self.blocks.iter().enumerate() {
             let [q, k, v] = block.qkv(x.clone());
@@ -328,7 +345,7 @@ impl Gpt2 {
             }
         }
         let bias: Tensor<4> = Tensor::from_data(TensorData::new(bias, [n, 1, k, t]), &device);
-        let mut x = self.embed_frames(frames);
+        let mut x = self.embed.frames(frames.frames.clone());
         let mut maps = attention.then(Vec::new);
         for (block, (kc, vc)) in self.blocks.iter().zip(&cache.layers) {
             let [q, ks, vs] = block.qkv(x.clone());
@@ -378,8 +395,8 @@ impl Gpt2 {
         let bias: Tensor<4> = Tensor::from_data(TensorData::new(bias, [n, 1, t, t]), &device);
         let idx: Vec<i64> = frames.plan_of.iter().map(|&p| p as i64).collect();
         let idx: Tensor<1, Int> = Tensor::from_data(TensorData::new(idx, [n]), &device);
-        let plan_tokens = self.embed_plan(plans).select(0, idx);
-        let mut x = Tensor::cat(vec![plan_tokens, self.embed_frames(frames)], 1);
+        let plan_tokens = self.embed.plan(plans.values.clone(), plans.timesteps.clone()).select(0, idx);
+        let mut x = Tensor::cat(vec![plan_tokens, self.embed.frames(frames.frames.clone())], 1);
         let mut maps = attention.then(Vec::new);
         for block in &self.blocks {
             let [q, k_, v] = block.qkv(x.clone());

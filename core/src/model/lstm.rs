@@ -4,20 +4,16 @@
 //! reference, so the cached state does not depend on the batch).
 
 use burn::module::Module;
-use burn::nn::{
-    Embedding, EmbeddingConfig, LayerNorm, LayerNormConfig, Linear, LinearConfig, Lstm, LstmConfig, LstmState,
-};
+use burn::nn::{Lstm, LstmConfig, LstmState};
 use burn::tensor::{Device, Int, Tensor, TensorData};
 
+use super::gpt2::TokenEmbed;
 use super::{FrameBatch, ModelConfig, PlanBatch};
 
 /// The LSTM body of TR²-LSTM.
 #[derive(Module, Debug)]
 pub struct LstmBody {
-    plan_enc: Linear,
-    student_enc: Linear,
-    timestep: Option<Embedding>,
-    ln_embed: LayerNorm,
+    embed: TokenEmbed,
     lstm: Vec<Lstm>,
     max_len: usize,
 }
@@ -33,10 +29,7 @@ impl LstmBody {
     pub fn new(cfg: &ModelConfig, device: &Device) -> Self {
         let e = cfg.embed;
         Self {
-            plan_enc: LinearConfig::new(cfg.plan_dim, e).init(device),
-            student_enc: LinearConfig::new(cfg.frame_dim(), e).init(device),
-            timestep: cfg.timestep_embeddings.then(|| EmbeddingConfig::new(1024, e).init(device)),
-            ln_embed: LayerNormConfig::new(e).with_epsilon(1e-5).init(device),
+            embed: TokenEmbed::new(cfg, device),
             lstm: (0..cfg.layers).map(|_| LstmConfig::new(e, e, true).init(device)).collect(),
             max_len: cfg.max_len,
         }
@@ -53,11 +46,7 @@ impl LstmBody {
             let zeros: Tensor<2, Int> = Tensor::from_data(TensorData::new(vec![0i64; u * pad], [u, pad]), &device);
             ts = Tensor::cat(vec![ts, zeros], 1);
         }
-        let mut x = self.plan_enc.forward(values);
-        if let Some(emb) = &self.timestep {
-            x = x + emb.forward(ts);
-        }
-        let mut x = self.ln_embed.forward(x);
+        let mut x = self.embed.plan(values, ts);
         let mut states = Vec::with_capacity(self.lstm.len());
         for layer in &self.lstm {
             let (out, state) = layer.forward(x, None);
@@ -73,7 +62,7 @@ impl LstmBody {
         let [n, k, _] = frames.frames.dims();
         let idx: Vec<i64> = frames.plan_of.iter().map(|&p| p as i64).collect();
         let idx: Tensor<1, Int> = Tensor::from_data(TensorData::new(idx, [n]), &device);
-        let mut x = self.ln_embed.forward(self.student_enc.forward(frames.frames.clone()));
+        let mut x = self.embed.frames(frames.frames.clone());
         for (layer, state) in self.lstm.iter().zip(&cache.states) {
             let state =
                 LstmState::new(state.cell.clone().select(0, idx.clone()), state.hidden.clone().select(0, idx.clone()));
