@@ -446,17 +446,7 @@ fn eval_checkpoints(
             v["checkpoint"] = json!(file.display().to_string());
             writeln!(out, "{}", serde_json::to_string(&v)?)?;
         } else {
-            writeln!(
-                out,
-                "{task_id}: policy {} success {:.1}% ± {:.1}% ({}/{} episodes, seeds {}..{})",
-                file.display(),
-                100.0 * r.success_rate,
-                100.0 * r.stderr,
-                r.successes,
-                r.episodes,
-                seed,
-                seed + episodes as u64
-            )?;
+            writeln!(out, "{}", summary(&format!("policy {}", file.display()), r))?;
         }
         return Ok(());
     }
