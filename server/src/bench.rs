@@ -20,6 +20,13 @@ pub fn env_steps_per_second(seconds: f64) -> Result<BTreeMap<String, f64>> {
         let act_dim = env.spec().action.dim();
         let mut seed = 0u64;
         env.reset(seed);
+        // Warm up caches and the CPU clock before timing.
+        for _ in 0..20_000 {
+            if env.step(&vec![0.5; act_dim]).is_err() {
+                env.reset(seed);
+            }
+        }
+        env.reset(seed);
         let (mut steps, start) = (0u64, Instant::now());
         let mut action = vec![0.0f32; act_dim];
         while start.elapsed().as_secs_f64() < seconds {
