@@ -7,7 +7,6 @@ use tr2_core::burn::optim::{AdamConfig, GradientsParams};
 use tr2_core::burn::tensor::Device;
 use tr2_core::model::policy::{StepInput, tensor2};
 use tr2_core::model::{ActorCritic, Arch, FrameBatch, ModelConfig, PlanBatch};
-use tr2_core::ppo::{PpoConfig, TrainConfig};
 use tr2_core::task;
 use web_time::Instant;
 
@@ -189,28 +188,21 @@ pub fn model_figures(device: &Device) -> BTreeMap<String, f64> {
 }
 
 /// The training benchmark: rollout env-steps/s of the Box Pusher GPT2 config, update samples/s
-/// with and without the shared prefix, and the projected seconds of one 20,000-step epoch
-/// (60 minibatch updates of 1,024), all measured in this run.
+/// with and without the shared prefix (minibatch 1,024 over 100 plans), and the wall-clock of one
+/// real 20,000-step epoch (rollout plus 60 minibatch updates), all measured in this run.
 pub fn train_figures(device: &Device) -> Result<BTreeMap<String, f64>> {
-    let cfg = crate::train::load_config(
-        std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/box-pusher-gpt2.toml")),
-        &[],
-        None,
-    )?;
-    let mut trainer = tr2_core::ppo::Trainer::new(
-        TrainConfig { ppo: PpoConfig { steps_per_epoch: 4000, ..cfg.ppo.clone() }, ..cfg.clone() },
-        device,
-    )
-    .map_err(anyhow::Error::msg)?;
+    let path = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/box-pusher-gpt2.toml"));
+    let cfg = crate::train::load_config(path, &[], None)?;
+    let mut trainer = tr2_core::ppo::Trainer::new(cfg.clone(), device).map_err(anyhow::Error::msg)?;
     let rollout = trainer.rollout_steps_per_second().map_err(anyhow::Error::msg)?;
+    let epoch = trainer.run_epoch().map_err(anyhow::Error::msg)?;
     let shared = update_sps(&cfg.model, 1024, 100, true, device);
     let unshared = update_sps(&cfg.model, 1024, 100, false, device);
-    let updates = (cfg.ppo.passes * cfg.ppo.steps_per_epoch.div_ceil(cfg.ppo.minibatch)) as f64;
     let mut m = BTreeMap::new();
     m.insert("rollout_sps".into(), rollout);
     m.insert("update_shared_sps".into(), shared);
     m.insert("update_unshared_sps".into(), unshared);
     m.insert("update_speedup".into(), shared / unshared);
-    m.insert("epoch_s".into(), cfg.ppo.steps_per_epoch as f64 / rollout + updates * cfg.ppo.minibatch as f64 / shared);
+    m.insert("epoch_s".into(), epoch.wall_s);
     Ok(m)
 }

@@ -151,6 +151,19 @@ impl ActorCritic {
         PolicyOutput { mean, value, attention }
     }
 
+    /// The actor alone: prefill and step its body → action means `[N, A]` (training runs actor and critic apart).
+    pub fn actor_mean(&self, plans: &PlanBatch, input: &StepInput) -> Tensor<2> {
+        let (h, _) = self.actor.step(&self.actor.prefill(plans), input, false);
+        tanh(self.actor_head.forward(h))
+    }
+
+    /// The critic alone: prefill and step its body → values `[N]`.
+    pub fn critic_value(&self, plans: &PlanBatch, input: &StepInput) -> Tensor<1> {
+        let (hv, _) = self.critic.step(&self.critic.prefill(plans), input, false);
+        let n = hv.dims()[0];
+        self.critic_head.forward(hv).reshape([n])
+    }
+
     /// The uncached reference forward of GPT2 policies (each sample's whole sequence at once).
     pub fn forward_full(&self, plans: &PlanBatch, input: &StepInput, attention: bool) -> Option<PolicyOutput> {
         let (actor, critic) = (self.actor.gpt2.as_ref()?, self.critic.gpt2.as_ref()?);

@@ -510,24 +510,42 @@ impl Trainer {
                 let logp_old = vec1(logp_old_h.clone());
                 let adv_t = vec1(idx.iter().map(|&s| adv[s]).collect());
                 let ret_t = vec1(idx.iter().map(|&s| ret[s]).collect());
-                let out = self.net.forward(&self.net.prefill(&plan_batch), &input, false);
-                let logp = self.net.log_prob(out.mean, actions);
-                let logp_h = host(logp.clone().inner());
-                let mb_kl = math::approx_kl(&logp_h, &logp_old_h);
+                // The actor and the critic are separate networks with separate losses, so their
+                // passes run side by side (one per core); each then takes its own Adam step.
+                let net = &self.net;
+                let actor = || -> Result<(f64, f32, f32, GradientsParams), String> {
+                    let logp = net.log_prob(net.actor_mean(&plan_batch, &input), actions.clone());
+                    let logp_h = host(logp.clone().inner());
+                    let kl = math::approx_kl(&logp_h, &logp_old_h);
+                    let clipfrac = math::clip_fraction(&logp_h, &logp_old_h, p.clip);
+                    let ratio = (logp - logp_old.clone()).exp();
+                    let surr = (ratio.clone() * adv_t.clone())
+                        .min_pair(ratio.clamp(1.0 - p.clip, 1.0 + p.clip) * adv_t.clone());
+                    let loss = surr.mean().neg();
+                    let value = host(loss.clone().inner())[0] as f64;
+                    Ok((value, kl, clipfrac, GradientsParams::from_grads(loss.backward(), net)))
+                };
+                let critic = || -> (f64, GradientsParams) {
+                    let loss = (net.critic_value(&plan_batch, &input) - ret_t.clone()).powi_scalar(2).mean();
+                    let value = host(loss.clone().inner())[0] as f64;
+                    (value, GradientsParams::from_grads(loss.backward(), net))
+                };
+                #[cfg(feature = "parallel")]
+                let (a, (v_loss, v_grads)) = rayon::join(actor, critic);
+                #[cfg(not(feature = "parallel"))]
+                let (a, (v_loss, v_grads)) = (actor(), critic());
+                let (p_loss, mb_kl, clipfrac, p_grads) = a?;
+                // The KL check precedes the step: past the threshold neither network is updated.
                 if mb_kl > p.kl_stop * p.target_kl {
                     break 'passes;
                 }
-                let ratio = (logp - logp_old).exp();
-                let surr = (ratio.clone() * adv_t.clone()).min_pair(ratio.clamp(1.0 - p.clip, 1.0 + p.clip) * adv_t);
-                let policy_loss = surr.mean().neg();
-                let value_loss = (out.value - ret_t).powi_scalar(2).mean();
-                pl += host(policy_loss.clone().inner())[0] as f64;
-                vl += host(value_loss.clone().inner())[0] as f64;
+                pl += p_loss;
+                vl += v_loss;
                 kl += mb_kl as f64;
-                cf += math::clip_fraction(&logp_h, &logp_old_h, p.clip) as f64;
+                cf += clipfrac as f64;
                 count += 1;
-                let grads = GradientsParams::from_grads((policy_loss + value_loss).backward(), &self.net);
-                self.net = self.optim.step(p.lr, self.net.clone(), grads);
+                self.net = self.optim.step(p.lr, self.net.clone(), p_grads);
+                self.net = self.optim.step(p.lr, self.net.clone(), v_grads);
             }
         }
         let c = count.max(1) as f64;
