@@ -645,3 +645,44 @@ fn step_all(envs: &mut [TrajectoryEnv], actions: &[f32], act_dim: usize) -> Resu
         envs.iter_mut().zip(actions.chunks(act_dim)).map(|(e, a)| e.step(a).map_err(|e| e.to_string())).collect()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::controller::{Controller, PolicyController};
+    use crate::rollout::{EpisodeOptions, evaluate};
+
+    fn eval_return(net: &ActorCritic, cfg: &ModelConfig, device: &Device) -> f64 {
+        let traj = TrajConfig { k: cfg.k, prev_action: cfg.prev_action, early_success: true };
+        let make = |_: &TrajectoryEnv| -> Box<dyn Controller> { Box::new(PolicyController::new(net.clone(), cfg.clone(), device)) };
+        evaluate("box-pusher", &traj, 32, 0, &EpisodeOptions::default(), &make).unwrap().0.return_mean
+    }
+
+    /// Brax-style learning check: 20k env steps of PPO must lift the deterministic return on 32
+    /// fixed eval seeds well above the untrained policy's (≈31) and a random policy's (≈27).
+    #[test]
+    fn a_short_ppo_run_learns_box_pusher() {
+        let device = Device::flex();
+        let ppo = PpoConfig { n_envs: 10, steps_per_epoch: 2000, minibatch: 500, passes: 4, lr: 1e-3, epochs: 10, ..Default::default() };
+        let cfg = TrainConfig { task: "box-pusher".into(), seed: 1332, model: ModelConfig::box_pusher(Arch::Gpt2), ppo };
+        let mut trainer = Trainer::new(cfg.clone(), &device).unwrap();
+        let before = eval_return(&trainer.net.valid(), &cfg.model, &device);
+        for _ in 0..cfg.ppo.epochs {
+            trainer.run_epoch().unwrap();
+        }
+        let after = eval_return(&trainer.net.valid(), &cfg.model, &device);
+        assert!(after > 45.0 && after > before + 15.0, "return before {before:.1}, after {after:.1}");
+    }
+
+    #[test]
+    fn configs_are_validated_once_with_clear_messages() {
+        let good = TrainConfig { task: "box-pusher".into(), seed: 0, model: ModelConfig::box_pusher(Arch::Gpt2), ppo: PpoConfig::default() };
+        good.validate().unwrap();
+        let bad = TrainConfig { ppo: PpoConfig { n_envs: 7, ..PpoConfig::default() }, ..good.clone() };
+        assert!(bad.validate().unwrap_err().contains("divisible by ppo.n_envs"));
+        let bad = TrainConfig { model: ModelConfig::box_pusher(Arch::Sgc), ..good.clone() };
+        bad.validate().unwrap();
+        let bad = TrainConfig { model: ModelConfig { flat_dim: 7, ..ModelConfig::box_pusher(Arch::Gc) }, ..good };
+        assert!(bad.validate().unwrap_err().contains("model.flat_dim"));
+    }
+}
