@@ -24,6 +24,18 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Serve the workbench (the default when no command is given).
+    Serve {
+        /// Address to bind; localhost by default.
+        #[arg(long, default_value = "127.0.0.1:8080")]
+        addr: std::net::SocketAddr,
+        /// Folder of training runs.
+        #[arg(long, default_value = "runs")]
+        runs_dir: PathBuf,
+        /// Folder of the UI's files and shipped checkpoints.
+        #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/../static"))]
+        static_dir: PathBuf,
+    },
     /// List the registered tasks.
     Envs {
         /// Print JSON instead of a table.
@@ -232,11 +244,12 @@ where
         Err(e) => bail!("{e}"),
     };
     match cli.command {
-        None => {
-            use clap::CommandFactory;
-            write!(out, "{}", Cli::command().render_help())?;
-            Ok(())
-        }
+        None => serve(
+            "127.0.0.1:8080".parse()?,
+            PathBuf::from("runs"),
+            PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../static")),
+        ),
+        Some(Command::Serve { addr, runs_dir, static_dir }) => serve(addr, runs_dir, static_dir),
         Some(Command::Envs { json }) => envs(json, out),
         Some(Command::Plan { task, seed, sketch, out: path }) => {
             plan(&task, seed, sketch.as_deref(), path.as_deref(), out)
@@ -503,4 +516,12 @@ fn summary(who: &str, r: &rollout::EvalReport) -> String {
         r.seed + r.episodes as u64,
         r.return_mean
     )
+}
+
+fn serve(addr: std::net::SocketAddr, runs_dir: PathBuf, static_dir: PathBuf) -> Result<()> {
+    if !static_dir.is_dir() {
+        bail!("the UI folder {} does not exist (set --static-dir)", static_dir.display());
+    }
+    let state = crate::http::AppState { static_dir, runs_dir };
+    tokio::runtime::Builder::new_multi_thread().enable_all().build()?.block_on(crate::http::serve(addr, state))
 }

@@ -1,5 +1,6 @@
-//! The `tr2` command-line tool (and, later, the workbench server): a thin shell over `tr2-core`.
+//! The `tr2` command-line tool and the workbench server: a thin shell over `tr2-core`.
 
 pub mod bench;
 pub mod cli;
+pub mod http;
 pub mod train;

@@ -654,7 +654,9 @@ mod tests {
 
     fn eval_return(net: &ActorCritic, cfg: &ModelConfig, device: &Device) -> f64 {
         let traj = TrajConfig { k: cfg.k, prev_action: cfg.prev_action, early_success: true };
-        let make = |_: &TrajectoryEnv| -> Box<dyn Controller> { Box::new(PolicyController::new(net.clone(), cfg.clone(), device)) };
+        let make = |_: &TrajectoryEnv| -> Box<dyn Controller> {
+            Box::new(PolicyController::new(net.clone(), cfg.clone(), device))
+        };
         evaluate("box-pusher", &traj, 32, 0, &EpisodeOptions::default(), &make).unwrap().0.return_mean
     }
 
@@ -663,8 +665,17 @@ mod tests {
     #[test]
     fn a_short_ppo_run_learns_box_pusher() {
         let device = Device::flex();
-        let ppo = PpoConfig { n_envs: 10, steps_per_epoch: 2000, minibatch: 500, passes: 4, lr: 1e-3, epochs: 10, ..Default::default() };
-        let cfg = TrainConfig { task: "box-pusher".into(), seed: 1332, model: ModelConfig::box_pusher(Arch::Gpt2), ppo };
+        let ppo = PpoConfig {
+            n_envs: 10,
+            steps_per_epoch: 2000,
+            minibatch: 500,
+            passes: 4,
+            lr: 1e-3,
+            epochs: 10,
+            ..Default::default()
+        };
+        let cfg =
+            TrainConfig { task: "box-pusher".into(), seed: 1332, model: ModelConfig::box_pusher(Arch::Gpt2), ppo };
         let mut trainer = Trainer::new(cfg.clone(), &device).unwrap();
         let before = eval_return(&trainer.net.valid(), &cfg.model, &device);
         for _ in 0..cfg.ppo.epochs {
@@ -676,7 +687,12 @@ mod tests {
 
     #[test]
     fn configs_are_validated_once_with_clear_messages() {
-        let good = TrainConfig { task: "box-pusher".into(), seed: 0, model: ModelConfig::box_pusher(Arch::Gpt2), ppo: PpoConfig::default() };
+        let good = TrainConfig {
+            task: "box-pusher".into(),
+            seed: 0,
+            model: ModelConfig::box_pusher(Arch::Gpt2),
+            ppo: PpoConfig::default(),
+        };
         good.validate().unwrap();
         let bad = TrainConfig { ppo: PpoConfig { n_envs: 7, ..PpoConfig::default() }, ..good.clone() };
         assert!(bad.validate().unwrap_err().contains("divisible by ppo.n_envs"));

@@ -1,0 +1,201 @@
+//! The workbench server: JSON over REST (axum), static files for the UI.
+//! Handlers are small shells over `tr2-core`; every input is validated and
+//! every error is JSON with a 4xx code and a message.
+
+use std::net::SocketAddr;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Duration;
+
+use axum::extract::{DefaultBodyLimit, Path as UrlPath, State};
+use axum::http::{StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use axum::routing::{get, post};
+use axum::{Json, Router};
+use serde::Deserialize;
+use serde_json::{Value, json};
+use tower_http::services::ServeDir;
+use tower_http::timeout::TimeoutLayer;
+use tr2_core::model::checkpoint::{Checkpoint, MAX_BYTES};
+use tr2_core::plan::MAX_PLAN_POINTS;
+use tr2_core::task;
+use tr2_core::traj_env::{TrajConfig, TrajectoryEnv};
+
+/// Largest request body accepted.
+pub const MAX_BODY: usize = 1 << 20;
+
+/// What the handlers share.
+#[derive(Clone, Debug)]
+pub struct AppState {
+    /// The UI's files (`static/`); shipped checkpoints live in its `models/` folder.
+    pub static_dir: PathBuf,
+    /// Where training runs are kept.
+    pub runs_dir: PathBuf,
+}
+
+/// An error answered as `{"error": message}` with its status code.
+#[derive(Debug)]
+pub struct ApiError(StatusCode, String);
+
+impl ApiError {
+    fn bad(msg: impl ToString) -> Self {
+        Self(StatusCode::BAD_REQUEST, msg.to_string())
+    }
+    fn not_found(msg: impl ToString) -> Self {
+        Self(StatusCode::NOT_FOUND, msg.to_string())
+    }
+}
+
+impl IntoResponse for ApiError {
+    fn into_response(self) -> Response {
+        (self.0, Json(json!({ "error": self.1 }))).into_response()
+    }
+}
+
+type ApiResult<T> = Result<T, ApiError>;
+
+/// The router, with the API under `/api` and the UI's files at `/`.
+pub fn app(state: AppState) -> Router {
+    let files = ServeDir::new(&state.static_dir);
+    let api = Router::new()
+        .route("/tasks", get(tasks))
+        .route("/plan", post(plan))
+        .route("/checkpoints", get(checkpoints))
+        .route("/checkpoints/{*name}", get(checkpoint_bytes))
+        .fallback(|| async { ApiError::not_found("no such API route") });
+    Router::new()
+        .nest("/api", api)
+        .fallback_service(files)
+        .layer(DefaultBodyLimit::max(MAX_BODY))
+        .layer(TimeoutLayer::with_status_code(StatusCode::REQUEST_TIMEOUT, Duration::from_secs(30)))
+        .with_state(Arc::new(state))
+}
+
+async fn tasks() -> ApiResult<Json<Value>> {
+    let mut rows = Vec::new();
+    for id in task::task_ids() {
+        let mut t = task::make(id).map_err(ApiError::bad)?;
+        t.reset(0);
+        rows.push(json!({
+            "id": id,
+            "description": t.info().description,
+            "obs_dim": t.spec().observation.dim(),
+            "action_dim": t.spec().action.dim(),
+            "max_steps": t.info().max_steps,
+            "layout": t.info().layout.names,
+            "scene": t.scene(),
+        }));
+    }
+    Ok(Json(Value::Array(rows)))
+}
+
+/// `POST /api/plan` body.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanRequest {
+    /// Task id.
+    pub task: String,
+    /// Env seed of the initial state.
+    pub seed: u64,
+    /// Optional agent polyline `[[x, y], …]`.
+    pub sketch: Option<Vec<[f64; 2]>>,
+}
+
+async fn plan(body: Result<Json<PlanRequest>, axum::extract::rejection::JsonRejection>) -> ApiResult<Json<Value>> {
+    let Json(req) = body.map_err(|e| ApiError(e.status(), e.body_text()))?;
+    let t = task::make(&req.task).map_err(ApiError::not_found)?;
+    let mut env = TrajectoryEnv::new(t, TrajConfig::default());
+    let obs = match &req.sketch {
+        Some(points) => {
+            if points.len() > MAX_PLAN_POINTS {
+                return Err(ApiError::bad(format!("a sketch holds at most {MAX_PLAN_POINTS} points")));
+            }
+            let sketch: Vec<[f32; 2]> = points.iter().map(|[x, y]| [*x as f32, *y as f32]).collect();
+            env.reset_with_sketch(req.seed, &sketch)
+        }
+        None => env.reset(req.seed),
+    }
+    .map_err(|e| ApiError(StatusCode::UNPROCESSABLE_ENTITY, e.to_string()))?;
+    let p = env.plan();
+    Ok(Json(json!({
+        "task": req.task,
+        "seed": req.seed,
+        "source": if req.sketch.is_some() { "sketch" } else { "heuristic" },
+        "layout": env.task().info().layout.names,
+        "epsilon": p.epsilon,
+        "states": p.full,
+        "tokens": p.tokens,
+        "initial_obs": obs.obs,
+        "goal": env.task().goal(),
+        "scene": env.task().scene(),
+    })))
+}
+
+fn models_dir(state: &AppState) -> PathBuf {
+    state.static_dir.join("models")
+}
+
+fn list_checkpoints(dir: &Path, root: &Path, out: &mut Vec<Value>) {
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    let mut entries: Vec<_> = entries.filter_map(Result::ok).map(|e| e.path()).collect();
+    entries.sort();
+    for path in entries {
+        if path.is_dir() {
+            list_checkpoints(&path, root, out);
+        } else if path.extension().is_some_and(|x| x == "safetensors") {
+            let name = path.strip_prefix(root).unwrap_or(&path).to_string_lossy().replace('\\', "/");
+            let header = Checkpoint::load(&path, &crate::bench::device()).map(|c| c.header);
+            out.push(match header {
+                Ok(h) => json!({"name": name, "task": h.task, "model": h.model.model, "extra": h.extra}),
+                Err(e) => json!({"name": name, "error": e.to_string()}),
+            });
+        }
+    }
+}
+
+async fn checkpoints(State(state): State<Arc<AppState>>) -> ApiResult<Json<Value>> {
+    let dir = models_dir(&state);
+    let rows = tokio::task::spawn_blocking(move || {
+        let mut rows = Vec::new();
+        list_checkpoints(&dir, &dir, &mut rows);
+        rows
+    })
+    .await
+    .map_err(|e| ApiError(StatusCode::INTERNAL_SERVER_ERROR, format!("listing failed: {e}")))?;
+    Ok(Json(Value::Array(rows)))
+}
+
+/// Resolves a checkpoint name inside `root`, refusing anything that would leave it.
+pub fn resolve_inside(root: &Path, name: &str) -> Option<PathBuf> {
+    let safe = !name.is_empty()
+        && name.len() <= 256
+        && name.split('/').all(|part| !part.is_empty() && part != "." && part != "..")
+        && name.chars().all(|c| c.is_ascii_alphanumeric() || "-_./".contains(c));
+    if !safe || !name.ends_with(".safetensors") {
+        return None;
+    }
+    let path = root.join(name).canonicalize().ok()?;
+    path.starts_with(root.canonicalize().ok()?).then_some(path)
+}
+
+async fn checkpoint_bytes(State(state): State<Arc<AppState>>, UrlPath(name): UrlPath<String>) -> ApiResult<Response> {
+    let path = resolve_inside(&models_dir(&state), &name)
+        .ok_or_else(|| ApiError::not_found(format!("no checkpoint `{name}`")))?;
+    let bytes = tokio::fs::read(&path).await.map_err(|_| ApiError::not_found(format!("no checkpoint `{name}`")))?;
+    if bytes.len() > MAX_BYTES {
+        return Err(ApiError::bad("checkpoint too large"));
+    }
+    Ok(([(header::CONTENT_TYPE, "application/octet-stream")], bytes).into_response())
+}
+
+/// Serves `app` on `addr` until Ctrl-C, then shuts down gracefully.
+pub async fn serve(addr: SocketAddr, state: AppState) -> anyhow::Result<()> {
+    let listener = tokio::net::TcpListener::bind(addr).await?;
+    eprintln!("tr2 workbench at http://{}", listener.local_addr()?);
+    axum::serve(listener, app(state))
+        .with_graceful_shutdown(async {
+            let _ = tokio::signal::ctrl_c().await;
+        })
+        .await?;
+    Ok(())
+}
