@@ -57,6 +57,31 @@ function draw() {
   if (sketch.length) path([s.agent, ...sketch], "#e67e22", 2);
 }
 
+// Plays a server-side rollout back on the canvas, one frame per animation tick.
+async function runRollout() {
+  showError("");
+  const body = { task: $("task").value, seed: Number($("seed").value), controller: $("controller").value };
+  if (sketch.length) body.sketch = sketch;
+  let frames;
+  try {
+    frames = (await api("rollout", body)).frames;
+  } catch (e) {
+    showError(e.message);
+    return;
+  }
+  let i = 0;
+  const tick = () => {
+    const f = frames[i];
+    current = { ...current, scene: f.scene, states: f.plan, tokens: current?.tokens ?? [] };
+    draw();
+    const terms = f.terms.map(([k, v]) => `${k} ${v.toFixed(2)}`).join(", ");
+    $("episode").textContent = `step ${f.step} · matched ${f.farthest}/${f.plan.length - 1} · ${terms}${f.success ? " · success" : ""}`;
+    i += 1;
+    if (i < frames.length) requestAnimationFrame(tick);
+  };
+  tick();
+}
+
 async function loadPlan(withSketch) {
   showError("");
   try {
@@ -84,6 +109,7 @@ $("sketch-toggle").onclick = () => {
   $("sketch-send").disabled = !sketching; $("sketch-clear").disabled = !sketching;
 };
 $("sketch-send").onclick = () => loadPlan(true);
+$("run").onclick = () => runRollout();
 $("sketch-clear").onclick = () => { sketch = []; draw(); };
 $("task").onchange = () => loadPlan(false);
 $("seed").onchange = () => loadPlan(false);
@@ -94,8 +120,18 @@ async function init() {
     for (const t of tasks) $("task").add(new Option(`${t.id}`, t.id));
     const cks = await api("checkpoints");
     $("checkpoints").innerHTML = cks.length ? "" : "<li>none shipped yet</li>";
-    for (const c of cks) { const li = document.createElement("li"); li.textContent = c.error ? `${c.name}: ${c.error}` : `${c.name} (${c.model}, ${c.task})`; $("checkpoints").append(li); }
+    for (const c of cks) {
+      const li = document.createElement("li");
+      li.textContent = c.error ? `${c.name}: ${c.error}` : `${c.name} (${c.model}, ${c.task})`;
+      $("checkpoints").append(li);
+      if (!c.error) $("controller").add(new Option(`policy: ${c.name}`, c.name));
+    }
+    const params = new URLSearchParams(location.search);
+    if (params.has("task")) $("task").value = params.get("task");
+    if (params.has("seed")) $("seed").value = params.get("seed");
     await loadPlan(false);
+    // `?run` plays a rollout right away (handy for links and screenshots).
+    if (params.has("run")) await runRollout();
   } catch (e) {
     showError(`cannot reach the server: ${e.message}`);
   }

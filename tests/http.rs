@@ -105,3 +105,27 @@ fn checkpoint_names_never_escape_their_folder() {
     }
     std::fs::remove_dir_all(&root).ok();
 }
+
+#[test]
+fn the_oracle_rolls_out_server_side() {
+    let addr = start();
+    let (status, v) =
+        post(addr, "/api/rollout", &json!({"task": "box-pusher", "seed": 7, "controller": "oracle"}).to_string());
+    assert_eq!(status, 200, "{v}");
+    let frames = v["frames"].as_array().unwrap();
+    assert_eq!(frames[0]["step"], 0);
+    let last = frames.last().unwrap();
+    assert_eq!(last["success"], true);
+    assert_eq!(last["done"], true);
+    for (body, code) in [
+        (json!({"task": "box-pusher", "seed": 7, "controller": "oracle", "steps": 0}), 400),
+        (json!({"task": "box-pusher", "seed": 7, "controller": "oracle", "steps": 5000}), 400),
+        (json!({"task": "box-pusher", "seed": 7, "controller": "../secret.safetensors"}), 404),
+        (json!({"task": "nope", "seed": 7, "controller": "oracle"}), 404),
+        (json!({"task": "box-pusher", "seed": 7, "controller": "oracle", "sketch": [[9.0, 9.0]]}), 422),
+    ] {
+        let (status, v) = post(addr, "/api/rollout", &body.to_string());
+        assert_eq!(status, code, "{body}: {v}");
+        assert!(v["error"].is_string());
+    }
+}

@@ -13,6 +13,7 @@ pub mod controller;
 pub mod env;
 pub mod model;
 pub mod plan;
+pub mod player;
 pub mod ppo;
 pub mod reward;
 pub mod rollout;

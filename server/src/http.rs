@@ -16,8 +16,10 @@ use serde::Deserialize;
 use serde_json::{Value, json};
 use tower_http::services::ServeDir;
 use tower_http::timeout::TimeoutLayer;
+use tr2_core::controller::PolicyController;
 use tr2_core::model::checkpoint::{Checkpoint, MAX_BYTES};
 use tr2_core::plan::MAX_PLAN_POINTS;
+use tr2_core::player::{Player, PlayerError};
 use tr2_core::task;
 use tr2_core::traj_env::{TrajConfig, TrajectoryEnv};
 
@@ -60,6 +62,7 @@ pub fn app(state: AppState) -> Router {
     let api = Router::new()
         .route("/tasks", get(tasks))
         .route("/plan", post(plan))
+        .route("/rollout", post(rollout))
         .route("/checkpoints", get(checkpoints))
         .route("/checkpoints/{*name}", get(checkpoint_bytes))
         .fallback(|| async { ApiError::not_found("no such API route") });
@@ -129,6 +132,84 @@ async fn plan(body: Result<Json<PlanRequest>, axum::extract::rejection::JsonReje
         "goal": env.task().goal(),
         "scene": env.task().scene(),
     })))
+}
+
+/// Most steps one rollout request may ask for.
+pub const MAX_ROLLOUT_STEPS: usize = 1000;
+
+/// `POST /api/rollout` body: run a controller on a task server-side and return every frame.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RolloutRequest {
+    /// Task id.
+    pub task: String,
+    /// Env seed.
+    pub seed: u64,
+    /// Optional sketch to follow instead of the heuristic plan.
+    pub sketch: Option<Vec<[f64; 2]>>,
+    /// `"oracle"`, or the name of a shipped checkpoint (see `GET /api/checkpoints`).
+    pub controller: String,
+    /// Most steps to run (≤ 1000).
+    pub steps: Option<usize>,
+}
+
+async fn rollout(
+    State(state): State<Arc<AppState>>,
+    body: Result<Json<RolloutRequest>, axum::extract::rejection::JsonRejection>,
+) -> ApiResult<Json<Value>> {
+    let Json(req) = body.map_err(|e| ApiError(e.status(), e.body_text()))?;
+    let steps = req.steps.unwrap_or(MAX_ROLLOUT_STEPS);
+    if steps == 0 || steps > MAX_ROLLOUT_STEPS {
+        return Err(ApiError::bad(format!("steps must be in 1..={MAX_ROLLOUT_STEPS}")));
+    }
+    if req.sketch.as_ref().is_some_and(|s| s.len() > MAX_PLAN_POINTS) {
+        return Err(ApiError::bad(format!("a sketch holds at most {MAX_PLAN_POINTS} points")));
+    }
+    let checkpoint = match req.controller.as_str() {
+        "oracle" => None,
+        name => Some(
+            resolve_inside(&models_dir(&state), name)
+                .ok_or_else(|| ApiError::not_found(format!("no checkpoint `{name}`")))?,
+        ),
+    };
+    // Physics and inference are CPU work: keep them off the async workers.
+    tokio::task::spawn_blocking(move || -> ApiResult<Value> {
+        let unprocessable = |e: &dyn std::fmt::Display| ApiError(StatusCode::UNPROCESSABLE_ENTITY, e.to_string());
+        let mut traj = TrajConfig::default();
+        let policy = match &checkpoint {
+            Some(path) => {
+                let ck = Checkpoint::load(path, &crate::bench::device()).map_err(|e| unprocessable(&e))?;
+                let t = task::make(&req.task).map_err(ApiError::not_found)?;
+                ck.check_layout(&t.spec().observation_names, &t.info().layout.names, t.spec().action.dim())
+                    .map_err(|e| unprocessable(&e))?;
+                traj =
+                    TrajConfig { k: ck.header.model.k, prev_action: ck.header.model.prev_action, early_success: true };
+                Some(ck)
+            }
+            None => None,
+        };
+        let mut player = Player::new(&req.task, req.seed, traj).map_err(|e| match e {
+            PlayerError::Task(e) => ApiError::not_found(e),
+            e => unprocessable(&e),
+        })?;
+        if let Some(ck) = policy {
+            let m = ck.header.model.clone();
+            player.set_controller(Box::new(PolicyController::new(ck.net, m, &crate::bench::device())));
+        }
+        let first = match &req.sketch {
+            Some(points) => {
+                let sketch: Vec<[f32; 2]> = points.iter().map(|[x, y]| [*x as f32, *y as f32]).collect();
+                player.set_sketch(&sketch).map_err(|e| unprocessable(&e))?
+            }
+            None => player.frame(),
+        };
+        let mut frames = vec![first];
+        frames.extend(player.step(steps).map_err(|e| unprocessable(&e))?);
+        Ok(json!({ "task": req.task, "seed": req.seed, "controller": req.controller, "frames": frames }))
+    })
+    .await
+    .map_err(|e| ApiError(StatusCode::INTERNAL_SERVER_ERROR, format!("rollout failed: {e}")))?
+    .map(Json)
 }
 
 fn models_dir(state: &AppState) -> PathBuf {
