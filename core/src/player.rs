@@ -4,9 +4,9 @@
 use serde::Serialize;
 
 use crate::controller::Controller;
-use crate::env::{EnvError, StepInfo};
-use crate::plan::PlanError;
-use crate::task::{self, TaskError};
+use crate::env::StepInfo;
+use crate::rollout::RolloutError;
+use crate::task;
 use crate::traj_env::{TrajConfig, TrajObs, TrajectoryEnv};
 
 /// What a viewer draws after a step.
@@ -32,20 +32,6 @@ pub struct Frame {
     pub done: bool,
 }
 
-/// Why a player call failed.
-#[derive(Debug, thiserror::Error)]
-pub enum PlayerError {
-    /// Unknown task.
-    #[error(transparent)]
-    Task(#[from] TaskError),
-    /// The plan or sketch was refused.
-    #[error("plan: {0}")]
-    Plan(#[from] PlanError),
-    /// The env refused a step.
-    #[error("env: {0}")]
-    Env(#[from] EnvError),
-}
-
 /// One episode of one task, driven step by step by a controller.
 pub struct Player {
     env: TrajectoryEnv,
@@ -58,7 +44,7 @@ pub struct Player {
 
 impl Player {
     /// Starts `task_id` from `seed` with its heuristic plan; the task's oracle drives it.
-    pub fn new(task_id: &str, seed: u64, traj: TrajConfig) -> Result<Self, PlayerError> {
+    pub fn new(task_id: &str, seed: u64, traj: TrajConfig) -> Result<Self, RolloutError> {
         let mut env = TrajectoryEnv::new(task::make(task_id)?, TrajConfig { early_success: true, ..traj });
         let obs = env.reset(seed)?;
         let controller = env.task().oracle();
@@ -71,7 +57,7 @@ impl Player {
     }
 
     /// Restarts the episode and follows a plan dreamed from a sketch; the old plan stays on error.
-    pub fn set_sketch(&mut self, sketch: &[[f32; 2]]) -> Result<Frame, PlayerError> {
+    pub fn set_sketch(&mut self, sketch: &[[f32; 2]]) -> Result<Frame, RolloutError> {
         let raw = self.env.task().plan_from_sketch(sketch)?;
         self.obs = self.env.reset(self.seed)?;
         self.obs = self.env.set_plan(&raw)?;
@@ -80,13 +66,13 @@ impl Player {
     }
 
     /// Re-plans from the current state with the heuristic.
-    pub fn replan(&mut self) -> Result<Frame, PlayerError> {
+    pub fn replan(&mut self) -> Result<Frame, RolloutError> {
         self.obs = self.env.replan(self.seed as usize % 4)?;
         Ok(self.frame())
     }
 
     /// Runs up to `n` steps (fewer if the episode ends) and returns the frame after each.
-    pub fn step(&mut self, n: usize) -> Result<Vec<Frame>, PlayerError> {
+    pub fn step(&mut self, n: usize) -> Result<Vec<Frame>, RolloutError> {
         let mut frames = Vec::with_capacity(n);
         for _ in 0..n {
             if self.env.is_over() {

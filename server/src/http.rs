@@ -19,7 +19,8 @@ use tower_http::timeout::TimeoutLayer;
 use tr2_core::controller::PolicyController;
 use tr2_core::model::checkpoint::{Checkpoint, MAX_BYTES};
 use tr2_core::plan::MAX_PLAN_POINTS;
-use tr2_core::player::{Player, PlayerError};
+use tr2_core::player::Player;
+use tr2_core::rollout::RolloutError;
 use tr2_core::task;
 use tr2_core::traj_env::{TrajConfig, TrajectoryEnv};
 
@@ -189,7 +190,7 @@ async fn rollout(
             None => None,
         };
         let mut player = Player::new(&req.task, req.seed, traj).map_err(|e| match e {
-            PlayerError::Task(e) => ApiError::not_found(e),
+            RolloutError::Task(e) => ApiError::not_found(e),
             e => unprocessable(&e),
         })?;
         if let Some(ck) = policy {
