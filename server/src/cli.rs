@@ -257,11 +257,16 @@ where
         Some(Command::Rollout { task, controller, seed, episode, json }) => {
             rollout_one(&task, controller, seed, &episode, json, out)
         }
-        Some(Command::Eval { task, controller, episodes, seed, checkpoint, episode, json }) => match checkpoint {
-            Some(path) => eval_checkpoints(&task, &path, episodes, seed, &episode, json, out),
-            None if controller == ControllerKind::Policy => bail!("--controller policy needs --checkpoint"),
-            None => eval(&task, controller, episodes, seed, &episode, json, out),
-        },
+        Some(Command::Eval { task, controller, episodes, seed, checkpoint, episode, json }) => {
+            if episodes == 0 {
+                bail!("--episodes must be at least 1");
+            }
+            match checkpoint {
+                Some(path) => eval_checkpoints(&task, &path, episodes, seed, &episode, json, out),
+                None if controller == ControllerKind::Policy => bail!("--controller policy needs --checkpoint"),
+                None => eval(&task, controller, episodes, seed, &episode, json, out),
+            }
+        }
         Some(Command::Train { config, run_dir, seed, set, resume, max_epochs, no_progress }) => {
             let args = crate::train::TrainArgs {
                 config,
@@ -412,9 +417,6 @@ fn eval(
     json: bool,
     out: &mut dyn Write,
 ) -> Result<()> {
-    if episodes == 0 {
-        bail!("--episodes must be at least 1");
-    }
     task::make(task_id)?;
     let traj = TrajConfig { early_success: true, ..Default::default() };
     let (report, _) =
@@ -436,9 +438,6 @@ fn eval_checkpoints(
     json: bool,
     out: &mut dyn Write,
 ) -> Result<()> {
-    if episodes == 0 {
-        bail!("--episodes must be at least 1");
-    }
     let device = crate::bench::device();
     let mut reports = Vec::new();
     for file in checkpoint_files(path)? {
