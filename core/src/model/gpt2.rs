@@ -80,7 +80,7 @@ impl Block {
         let [n, h, k, hd] = q.dims();
         let [u, _, l, _] = kc.dims();
         let w = groups.width;
-        let qg = groups.group(q.clone(), u).reshape([u, w, h, k, hd]).swap_dims(1, 2).reshape([u, h, w * k, hd]);
+        let qg = groups.group(q.clone()).reshape([u, w, h, k, hd]).swap_dims(1, 2).reshape([u, h, w * k, hd]);
         let plan_scores = qg.matmul(kc.swap_dims(2, 3)).reshape([u, h, w, k, l]).swap_dims(1, 2);
         let plan_scores: Tensor<4> = groups.ungroup(plan_scores.reshape([u * w, h * k * l])).reshape([n, h, k, l]);
         // Each sample's k×k block against its own frames, as broadcast products (tiny per sample).
@@ -88,7 +88,7 @@ impl Block {
             (q.reshape([n, h, k, 1, hd]) * ks.reshape([n, h, 1, k, hd])).sum_dim(4).reshape([n, h, k, k]);
         let scores = Tensor::cat(vec![plan_scores, own_scores], 3).div_scalar((hd as f32).sqrt()) + bias;
         let weights = softmax(scores, 3);
-        let wp = groups.group(weights.clone().narrow(3, 0, l), u).reshape([u, w, h, k, l]).swap_dims(1, 2).reshape([
+        let wp = groups.group(weights.clone().narrow(3, 0, l)).reshape([u, w, h, k, l]).swap_dims(1, 2).reshape([
             u,
             h,
             w * k,
@@ -217,9 +217,8 @@ impl Groups {
     }
 
     /// `[N, ...]` per sample → `[U·width, rest]` per grouped slot.
-    fn group(&self, x: Tensor<4>, plans: usize) -> Tensor<2> {
+    fn group(&self, x: Tensor<4>) -> Tensor<2> {
         let [n, a, b, c] = x.dims();
-        let _ = (n, plans);
         x.reshape([n, a * b * c]).select(0, self.gather.clone())
     }
 

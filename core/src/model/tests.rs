@@ -155,7 +155,6 @@ fn attention_rows_are_distributions_with_exact_zeros_on_masked_keys() {
     let net = ActorCritic::new(&cfg, 1, &d);
     let s = sample(&cfg, 6, 2);
     let pb = plan_batch(&s, 0, &d);
-    let l = pb.max_len();
     for maps in [
         net.forward(&net.prefill(&pb), &input(&s, &cfg, &d), true).attention.unwrap(),
         net.forward_full(&plan_batch(&s, cfg.max_len, &d), &input(&s, &cfg, &d), true).unwrap().attention.unwrap(),
@@ -179,7 +178,6 @@ fn attention_rows_are_distributions_with_exact_zeros_on_masked_keys() {
                 }
             }
         }
-        let _ = l;
     }
 }
 
@@ -263,7 +261,6 @@ fn masked_attention_matches_finite_differences() {
     }
     // Plan 0 has 3 tokens: its padded slot 5 never influences anything.
     assert_eq!(g[5 * cfg.plan_dim], 0.0);
-    let _ = loss_at;
 }
 
 /// Reads every weight, in visiting order.
