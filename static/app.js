@@ -1,139 +1,609 @@
-// The workbench page: pick a task and seed, view its heuristic plan, or sketch one.
-// All state lives on the server (tr2 serve); this file only draws and sends JSON.
+// The workbench page. The episode runs in the browser: the wasm Player (tr2-core
+// compiled to wasm32) steps the physics, the matcher and the policy; this file
+// draws frames, turns mouse input into sketches and interventions, and talks
+// JSON to the server for tasks, checkpoints and training jobs.
+
+import init, { Player, dream } from "/pkg/tr2_web.js";
+import uPlot from "./vendor/uplot/uPlot.esm.js";
 
 const $ = (id) => document.getElementById(id);
-const canvas = $("world");
-const ctx = canvas.getContext("2d");
-let tasks = [];
-let current = null; // the last plan response
-let sketching = false;
-let sketch = [];
+const world = $("world");
+const ctx = world.getContext("2d");
+
+const AUTO_REPLAN = { on_final: true, lost_for: 15, timeout: null, max_plans: 16 };
+const NO_REPLAN = { on_final: false, lost_for: null, timeout: null, max_plans: 16 };
+const STEPS_PER_SECOND = 100; // 1× is real time: Box Pusher's physics step is 0.01 s
+
+const st = {
+  ready: false,
+  player: null,
+  checkpoints: new Map(), // name → bytes
+  frames: [], // recorded {frame, attention}
+  view: null, // index into frames while scrubbing or replaying; null = live
+  playing: false,
+  replay: null, // a loaded episode file
+  sketchMode: false,
+  strokes: [],
+  preview: null,
+  planSource: "heuristic",
+  drag: null,
+  stepMs: [],
+  prefillMs: [],
+  frameMs: [],
+  lastRaf: null,
+  acc: 0,
+  jobs: [],
+  selectedJob: null,
+  charts: [],
+  chartData: null,
+  live: null,
+};
 
 function showError(msg) { $("error").textContent = msg || ""; }
-function showStatus(msg) { $("status").textContent = msg || ""; }
+function pill(text, kind) { const p = $("wasm-status"); p.textContent = text; p.className = `pill ${kind || ""}`; }
 
-async function api(path, body) {
-  const res = await fetch(`/api/${path}`, body === undefined ? {} : {
-    method: "POST", headers: { "content-type": "application/json" }, body: JSON.stringify(body),
+async function api(path, opts = {}) {
+  const res = await fetch(`/api/${path}`, opts.body === undefined ? { method: opts.method || "GET" } : {
+    method: opts.method || "POST", headers: { "content-type": "application/json" }, body: JSON.stringify(opts.body),
   });
   const data = await res.json();
   if (!res.ok) throw new Error(data.error || `HTTP ${res.status}`);
   return data;
 }
 
-function half() { return current?.scene?.world_half ?? 1.0; }
-function toPx([x, y]) { const h = half(); return [(x + h) / (2 * h) * canvas.width, (h - y) / (2 * h) * canvas.height]; }
-function toWorld(px, py) { const h = half(); return [px / canvas.width * 2 * h - h, h - py / canvas.height * 2 * h]; }
+function percentile(xs, p) {
+  if (xs.length === 0) return null;
+  const s = [...xs].sort((a, b) => a - b);
+  return s[Math.min(s.length - 1, Math.floor(p * s.length))];
+}
+const fmtMs = (xs) => xs.length ? `${percentile(xs, 0.5).toFixed(2)} / ${percentile(xs, 0.95).toFixed(2)} ms` : "–";
 
-function square([x, y], size, fill) {
-  const [px, py] = toPx([x, y]);
-  const s = size / (2 * half()) * canvas.width;
-  ctx.fillStyle = fill;
-  ctx.fillRect(px - s / 2, py - s / 2, s, s);
+// ---------- the episode ----------
+
+function current() {
+  if (st.frames.length === 0) return null;
+  return st.frames[st.view ?? st.frames.length - 1];
 }
 
-function path(points, color, width) {
-  if (points.length === 0) return;
-  ctx.strokeStyle = color; ctx.lineWidth = width; ctx.beginPath();
-  points.forEach((p, i) => { const [px, py] = toPx(p); i ? ctx.lineTo(px, py) : ctx.moveTo(px, py); });
-  ctx.stroke();
+async function checkpointBytes(name) {
+  if (!st.checkpoints.has(name)) {
+    const res = await fetch(`/api/checkpoints/${name}`);
+    if (!res.ok) throw new Error((await res.json()).error || `HTTP ${res.status}`);
+    st.checkpoints.set(name, new Uint8Array(await res.arrayBuffer()));
+  }
+  return st.checkpoints.get(name);
 }
 
-function draw() {
-  ctx.clearRect(0, 0, canvas.width, canvas.height);
-  if (!current) return;
-  const s = current.scene;
-  const size = 2 * s.half_size;
-  ctx.fillStyle = "rgba(40, 160, 60, 0.25)";
-  const [gx, gy] = toPx(s.goal);
-  ctx.beginPath(); ctx.arc(gx, gy, s.success_radius / (2 * half()) * canvas.width, 0, 2 * Math.PI); ctx.fill();
-  for (const o of s.obstacles) square(o, size, "#c0392b");
-  const states = current.states;
-  path(states.map((st) => [st[2], st[3]]), "#2e8b57", 3);   // the box's path
-  path(states.map((st) => [st[0], st[1]]), "#2c6fbb", 1.5); // the agent's path
-  for (const t of current.tokens) { const [px, py] = toPx([t[0], t[1]]); ctx.fillStyle = "#2c6fbb"; ctx.fillRect(px - 2, py - 2, 4, 4); }
-  square(s.box, size, "#27ae60");
-  square(s.agent, size, "#34495e");
-  if (sketch.length) path([s.agent, ...sketch], "#e67e22", 2);
-}
+function sketchPoints() { return st.strokes.flat(); }
 
-// Plays a server-side rollout back on the canvas, one frame per animation tick.
-async function runRollout() {
+async function newEpisode() {
+  if (!st.ready) return;
   showError("");
-  const body = { task: $("task").value, seed: Number($("seed").value), controller: $("controller").value };
-  if (sketch.length) body.sketch = sketch;
-  let frames;
+  st.playing = false; st.view = null; st.replay = null; st.stepMs = []; st.prefillMs = []; st.frameMs = [];
+  $("play").textContent = "Play";
   try {
-    frames = (await api("rollout", body)).frames;
+    if (st.player) st.player.free();
+    const player = new Player($("task").value, BigInt(Math.max(0, Number($("seed").value) | 0)));
+    const controller = $("controller").value;
+    if (controller !== "oracle") player.load_checkpoint(await checkpointBytes(controller));
+    player.set_auto_replan(JSON.stringify($("auto-replan").checked ? AUTO_REPLAN : NO_REPLAN));
+    let frame = JSON.parse(player.frame());
+    const points = sketchPoints();
+    st.planSource = "heuristic";
+    if (points.length >= 2) {
+      frame = JSON.parse(player.set_sketch(JSON.stringify(points)));
+      st.planSource = "sketch";
+    }
+    st.player = player;
+    st.frames = [{ frame, attention: null }];
+    pill(controller === "oracle" ? "player: oracle" : `player: ${controller}`, "ok");
   } catch (e) {
-    showError(e.message);
+    showError(String(e.message || e));
+  }
+  render();
+}
+
+function stepOnce() {
+  const p = st.player;
+  if (!p) return false;
+  const t0 = performance.now();
+  const frames = JSON.parse(p.step(1));
+  const ms = performance.now() - t0;
+  // The first step after a plan change also fills the prefix cache; it is reported apart.
+  const planChanged = st.frames.length === 1 || frames[0]?.plans !== current()?.frame.plans;
+  (planChanged ? st.prefillMs : st.stepMs).push(ms);
+  if (frames.length === 0) return false;
+  const attention = JSON.parse(p.attention());
+  st.frames.push({ frame: frames[0], attention });
+  return !frames[0].done;
+}
+
+function tick(now) {
+  if (st.lastRaf !== null && st.playing) st.frameMs.push(now - st.lastRaf);
+  st.lastRaf = now;
+  if (st.playing) {
+    st.acc += Number($("speed").value) * STEPS_PER_SECOND / 60;
+    if (st.replay) {
+      while (st.acc >= 1) { st.acc -= 1; st.view = Math.min((st.view ?? 0) + 1, st.frames.length - 1); }
+      if (st.view === st.frames.length - 1) setPlaying(false);
+    } else {
+      let going = true;
+      while (st.acc >= 1 && going) { st.acc -= 1; going = stepOnce(); }
+      if (!going) setPlaying(false);
+    }
+    render();
+  }
+  requestAnimationFrame(tick);
+}
+
+function setPlaying(on) {
+  st.playing = on;
+  st.acc = 0;
+  if (on && !st.replay) st.view = null;
+  $("play").textContent = on ? "Pause" : "Play";
+}
+
+// ---------- drawing ----------
+
+function scene() { return current()?.frame.scene; }
+function half() { return scene()?.world_half ?? 1.0; }
+function toPx([x, y], c = world) { const h = half(); return [(x + h) / (2 * h) * c.width, (h - y) / (2 * h) * c.height]; }
+function toWorld(px, py) { const h = half(); return [px / world.width * 2 * h - h, h - py / world.height * 2 * h]; }
+function scale(len, c = world) { return len / (2 * half()) * c.width; }
+
+function square(g, c, xy, size, fill) {
+  const [px, py] = toPx(xy, c); const s = scale(size, c);
+  g.fillStyle = fill; g.fillRect(px - s / 2, py - s / 2, s, s);
+}
+
+function polyline(g, c, points, color, width, dash = []) {
+  if (!points || points.length === 0) return;
+  g.save(); g.strokeStyle = color; g.lineWidth = width; g.setLineDash(dash); g.beginPath();
+  points.forEach((p, i) => { const [x, y] = toPx(p, c); i ? g.lineTo(x, y) : g.moveTo(x, y); });
+  g.stroke(); g.restore();
+}
+
+function drawScene(g, c, s) {
+  g.clearRect(0, 0, c.width, c.height);
+  g.strokeStyle = "#9aa3b5"; g.lineWidth = 4; g.strokeRect(2, 2, c.width - 4, c.height - 4);
+  const size = 2 * s.half_size;
+  g.fillStyle = "rgba(31, 157, 85, 0.18)";
+  const [gx, gy] = toPx(s.goal, c);
+  g.beginPath(); g.arc(gx, gy, scale(s.success_radius, c), 0, 2 * Math.PI); g.fill();
+  g.strokeStyle = "#1f9d55"; g.lineWidth = 1.5; g.stroke();
+  for (const o of s.obstacles) square(g, c, o, size, "#c0392b");
+}
+
+function drawBodies(g, c, s) {
+  const size = 2 * s.half_size;
+  square(g, c, s.box, size, "#27ae60");
+  square(g, c, s.agent, size, "#2f6fdf");
+}
+
+function attentionVector(att) {
+  if (!att) return null;
+  const layers = att.weights;
+  const li = Math.min(Number($("att-layer").value || layers.length - 1), layers.length - 1);
+  const heads = layers[li];
+  const head = $("att-head").value;
+  const n = att.plan_tokens;
+  const v = new Array(n).fill(0);
+  const use = head === "mean" ? heads : [heads[Math.min(Number(head), heads.length - 1)]];
+  for (const h of use) for (let i = 0; i < n; i++) v[i] += h[i] / use.length;
+  // Scaled to 0…1 per step, as the paper's figure.
+  const lo = Math.min(...v), hi = Math.max(...v);
+  return v.map((x) => (hi > lo ? (x - lo) / (hi - lo) : 0));
+}
+
+function heat(t) { return `rgb(${Math.round(255 * t)}, ${Math.round(80 + 100 * (1 - t))}, ${Math.round(255 * (1 - t))})`; }
+
+function render() {
+  const cur = current();
+  ctx.clearRect(0, 0, world.width, world.height);
+  if (!cur) return;
+  const f = cur.frame;
+  drawScene(ctx, world, f.scene);
+  const agentPath = f.plan.map((p) => [p[0], p[1]]);
+  const boxPath = f.plan.map((p) => [p[2], p[3]]);
+  polyline(ctx, world, agentPath, "rgba(47, 111, 223, 0.55)", 2);
+  polyline(ctx, world, boxPath, "rgba(230, 126, 34, 0.8)", 2);
+  const m = f.plan[f.farthest];
+  if (m) {
+    for (const [xy, color] of [[[m[0], m[1]], "#2f6fdf"], [[m[2], m[3]], "#e67e22"]]) {
+      const [x, y] = toPx(xy); ctx.strokeStyle = color; ctx.lineWidth = 2.5;
+      ctx.beginPath(); ctx.arc(x, y, 9, 0, 2 * Math.PI); ctx.stroke();
+    }
+  }
+  const att = attentionVector(cur.attention);
+  f.tokens.forEach((t, i) => {
+    const [x, y] = toPx([t[2], t[3]]);
+    ctx.fillStyle = att ? heat(att[i] ?? 0) : "rgba(230, 126, 34, 0.9)";
+    ctx.beginPath(); ctx.arc(x, y, att ? 3 + 5 * (att[i] ?? 0) : 3, 0, 2 * Math.PI); ctx.fill();
+  });
+  for (const s of st.strokes) polyline(ctx, world, s, "#8e44ad", 3);
+  if (st.preview) polyline(ctx, world, st.preview.map((p) => [p[2], p[3]]), "#8e44ad", 2, [6, 5]);
+  drawBodies(ctx, world, f.scene);
+  if (f.success) {
+    ctx.fillStyle = "#1f9d55"; ctx.font = "bold 18px system-ui"; ctx.fillText("success", 12, 26);
+  }
+  renderStats(cur);
+  renderAttention(att);
+  renderTimeline();
+}
+
+function renderStats(cur) {
+  const f = cur.frame;
+  const term = (name) => (f.terms.find(([n]) => n === name)?.[1] ?? 0).toFixed(3);
+  $("s-step").textContent = st.view !== null ? `${f.step} (frame ${st.view + 1}/${st.frames.length})` : f.step;
+  $("s-success").textContent = f.success ? "yes" : "no";
+  $("s-success").style.color = f.success ? "var(--ok)" : "";
+  $("s-plans").textContent = f.plans;
+  $("s-match").textContent = `${f.farthest} / ${f.plan.length - 1}`;
+  $("s-reward").textContent = f.reward.toFixed(3);
+  $("s-progress").textContent = term("progress");
+  $("s-end").textContent = term("end_bonus");
+  $("s-task").textContent = term("task");
+  $("s-step-ms").textContent = fmtMs(st.stepMs);
+  $("s-frame-ms").textContent = fmtMs(st.frameMs);
+  $("s-digest").textContent = st.player && !st.replay ? st.player.digest().slice(0, 16) + "…" : "–";
+}
+
+function renderAttention(att) {
+  const c = $("attention"); const g = c.getContext("2d");
+  g.clearRect(0, 0, c.width, c.height);
+  $("att-note").style.display = att ? "none" : "";
+  if (!att) return;
+  const w = c.width / att.length;
+  att.forEach((t, i) => { g.fillStyle = heat(t); g.fillRect(i * w, 0, Math.ceil(w), c.height - 14); });
+  g.fillStyle = "#6b7385"; g.font = "10px system-ui";
+  g.fillText("plan token 0", 2, c.height - 3);
+  g.fillText(`${att.length - 1}`, c.width - 14, c.height - 3);
+}
+
+function renderTimeline() {
+  const c = $("timeline"); const g = c.getContext("2d");
+  g.clearRect(0, 0, c.width, c.height);
+  const n = st.frames.length;
+  if (n === 0) return;
+  const w = c.width / Math.max(n, 1);
+  st.frames.forEach((rec, i) => {
+    const att = attentionVector(rec.attention);
+    if (att) {
+      const h = c.height / att.length;
+      att.forEach((t, j) => { g.fillStyle = heat(t); g.fillRect(i * w, j * h, Math.ceil(w), Math.ceil(h)); });
+    } else {
+      const f = rec.frame;
+      const y = c.height * (1 - f.farthest / Math.max(1, f.plan.length - 1));
+      g.fillStyle = "#2f6fdf"; g.fillRect(i * w, y - 1, Math.ceil(w), 3);
+    }
+  });
+  const at = st.view ?? n - 1;
+  g.fillStyle = "#1d2330"; g.fillRect(Math.min(at * w, c.width - 2), 0, 2, c.height);
+}
+
+// ---------- mouse: sketching, dragging, scrubbing ----------
+
+function eventXY(e) {
+  const r = world.getBoundingClientRect();
+  return toWorld((e.clientX - r.left) * world.width / r.width, (e.clientY - r.top) * world.height / r.height);
+}
+
+function updatePreview() {
+  const pts = sketchPoints();
+  st.preview = null;
+  if (pts.length >= 2) {
+    try { st.preview = JSON.parse(dream($("task").value, BigInt(Number($("seed").value) | 0), JSON.stringify(pts))); }
+    catch (e) { showError(String(e.message || e)); }
+  }
+  $("sketch-undo").disabled = st.strokes.length === 0;
+  $("sketch-clear").disabled = st.strokes.length === 0;
+}
+
+world.addEventListener("mousedown", (e) => {
+  if (!st.ready) return;
+  const xy = eventXY(e);
+  if (st.sketchMode) {
+    st.strokes.push([xy]);
+    st.drawing = true;
     return;
   }
-  let i = 0;
-  const tick = () => {
-    const f = frames[i];
-    current = { ...current, scene: f.scene, states: f.plan, tokens: current?.tokens ?? [] };
-    draw();
-    const terms = f.terms.map(([k, v]) => `${k} ${v.toFixed(2)}`).join(", ");
-    $("episode").textContent = `step ${f.step} · matched ${f.farthest}/${f.plan.length - 1} · ${terms}${f.success ? " · success" : ""}`;
-    i += 1;
-    if (i < frames.length) requestAnimationFrame(tick);
-  };
-  tick();
-}
-
-async function loadPlan(withSketch) {
-  showError("");
-  try {
-    const body = { task: $("task").value, seed: Number($("seed").value) };
-    if (withSketch) body.sketch = sketch;
-    current = await api("plan", body);
-    showStatus(`${current.source} plan: ${current.states.length} states, ${current.tokens.length} tokens (ε = ${current.epsilon.toFixed(3)})`);
-  } catch (e) {
-    showError(e.message);
-  }
-  draw();
-}
-
-canvas.addEventListener("click", (ev) => {
-  if (!sketching) return;
-  const r = canvas.getBoundingClientRect();
-  sketch.push(toWorld(ev.clientX - r.left, ev.clientY - r.top));
-  draw();
+  const s = scene();
+  if (!s || !st.player || st.replay) return;
+  const near = (p) => Math.hypot(p[0] - xy[0], p[1] - xy[1]) < 2 * s.half_size;
+  st.drag = near(s.box) ? "box" : near(s.agent) ? "agent" : null;
 });
 
-$("heuristic").onclick = () => { sketch = []; loadPlan(false); };
-$("sketch-toggle").onclick = () => {
-  sketching = !sketching;
-  $("sketch-toggle").textContent = sketching ? "Stop sketching" : "Sketch";
-  $("sketch-send").disabled = !sketching; $("sketch-clear").disabled = !sketching;
-};
-$("sketch-send").onclick = () => loadPlan(true);
-$("run").onclick = () => runRollout();
-$("sketch-clear").onclick = () => { sketch = []; draw(); };
-$("task").onchange = () => loadPlan(false);
-$("seed").onchange = () => loadPlan(false);
+window.addEventListener("mousemove", (e) => {
+  if (st.sketchMode && st.drawing) {
+    const stroke = st.strokes[st.strokes.length - 1];
+    const xy = eventXY(e); const last = stroke[stroke.length - 1];
+    if (Math.hypot(xy[0] - last[0], xy[1] - last[1]) > 0.02) { stroke.push(xy); updatePreview(); render(); }
+  } else if (st.drag) {
+    try {
+      const frame = JSON.parse(st.player.intervene(JSON.stringify({ kind: "place", body: st.drag, xy: eventXY(e) })));
+      const last = st.frames[st.frames.length - 1];
+      st.frames[st.frames.length - 1] = { frame, attention: last.attention };
+      st.view = null;
+      render();
+    } catch (err) { showError(String(err.message || err)); st.drag = null; }
+  }
+});
 
-async function init() {
+window.addEventListener("mouseup", async () => {
+  if (st.sketchMode && st.drawing) {
+    st.drawing = false;
+    updatePreview();
+    await newEpisode();
+  }
+  st.drag = null;
+});
+
+function scrub(e) {
+  const c = $("timeline"); const r = c.getBoundingClientRect();
+  const i = Math.floor((e.clientX - r.left) / r.width * st.frames.length);
+  setPlaying(false);
+  st.view = Math.max(0, Math.min(st.frames.length - 1, i));
+  render();
+}
+$("timeline").addEventListener("mousedown", (e) => { st.scrubbing = true; scrub(e); });
+window.addEventListener("mousemove", (e) => { if (st.scrubbing) scrub(e); });
+window.addEventListener("mouseup", () => { st.scrubbing = false; });
+
+// ---------- buttons ----------
+
+$("sketch-toggle").onclick = () => {
+  st.sketchMode = !st.sketchMode;
+  $("sketch-toggle").classList.toggle("on", st.sketchMode);
+  world.style.cursor = st.sketchMode ? "crosshair" : "grab";
+};
+$("sketch-undo").onclick = () => { st.strokes.pop(); updatePreview(); newEpisode(); };
+$("sketch-clear").onclick = () => { st.strokes = []; updatePreview(); newEpisode(); };
+$("heuristic").onclick = () => { st.strokes = []; updatePreview(); newEpisode(); };
+$("play").onclick = () => {
+  if (st.replay) { if (st.view === st.frames.length - 1) st.view = 0; setPlaying(!st.playing); return; }
+  if (st.view !== null) { st.frames = st.frames.slice(0, st.frames.length); st.view = null; }
+  if (current()?.frame.done) return;
+  setPlaying(!st.playing);
+};
+$("step").onclick = () => { setPlaying(false); if (st.replay) { st.view = Math.min((st.view ?? 0) + 1, st.frames.length - 1); } else { st.view = null; stepOnce(); } render(); };
+$("reset").onclick = () => newEpisode();
+$("replan").onclick = () => {
+  if (!st.player || st.replay) return;
   try {
-    tasks = await api("tasks");
-    for (const t of tasks) $("task").add(new Option(`${t.id}`, t.id));
-    const cks = await api("checkpoints");
-    $("checkpoints").innerHTML = cks.length ? "" : "<li>none shipped yet</li>";
-    for (const c of cks) {
-      const li = document.createElement("li");
-      li.textContent = c.error ? `${c.name}: ${c.error}` : `${c.name} (${c.model}, ${c.task})`;
-      $("checkpoints").append(li);
-      if (!c.error) $("controller").add(new Option(`policy: ${c.name}`, c.name));
+    const frame = JSON.parse(st.player.replan());
+    st.frames[st.frames.length - 1] = { frame, attention: current()?.attention ?? null };
+    render();
+  } catch (e) { showError(String(e.message || e)); }
+};
+$("auto-replan").onchange = () => st.player?.set_auto_replan(JSON.stringify($("auto-replan").checked ? AUTO_REPLAN : NO_REPLAN));
+for (const id of ["task", "seed", "controller"]) $(id).onchange = () => { if (id !== "controller") { st.strokes = []; updatePreview(); } newEpisode(); };
+for (const id of ["att-layer", "att-head"]) $(id).onchange = render;
+
+$("export").onclick = () => {
+  if (!st.player || st.frames.length === 0) return;
+  const episode = {
+    format: "tr2-episode", version: 1, task: $("task").value, seed: Number($("seed").value),
+    controller: $("controller").value, sketch: sketchPoints(), plan: st.frames[0].frame.plan,
+    actions: JSON.parse(st.player.actions()), digest: st.player.digest(), frames: st.frames,
+  };
+  const a = document.createElement("a");
+  a.href = URL.createObjectURL(new Blob([JSON.stringify(episode)], { type: "application/json" }));
+  a.download = `${episode.task}-seed${episode.seed}.json`;
+  a.click();
+  URL.revokeObjectURL(a.href);
+};
+
+function loadEpisode(text) {
+  const ep = JSON.parse(text);
+  if (ep.format !== "tr2-episode" || !Array.isArray(ep.frames) || ep.frames.length === 0
+    || !ep.frames.every((r) => r && r.frame && Array.isArray(r.frame.plan))) {
+    throw new Error("not a tr2 episode file");
+  }
+  setPlaying(false);
+  st.replay = ep; st.frames = ep.frames; st.view = 0;
+  pill(`replay: ${ep.task} seed ${ep.seed} (${ep.frames.length} frames)`, "ok");
+  render();
+}
+$("load").onchange = async (e) => {
+  const file = e.target.files[0];
+  if (!file) return;
+  try { loadEpisode(await file.text()); } catch (err) { showError(`load: ${err.message || err}`); }
+  e.target.value = "";
+};
+
+// ---------- training tab ----------
+
+for (const b of document.querySelectorAll(".tab")) {
+  b.onclick = () => {
+    for (const t of document.querySelectorAll(".tab")) t.classList.toggle("active", t === b);
+    for (const v of document.querySelectorAll(".view")) v.classList.toggle("hidden", v.id !== b.dataset.tab);
+    if (b.dataset.tab === "training") refreshJobs();
+  };
+}
+
+const CHARTS = [["return_mean", "mean return"], ["success_rate", "success rate"], ["approx_kl", "approx KL"], ["sps", "env steps / s"]];
+
+function buildCharts(metrics) {
+  for (const c of st.charts) c.destroy();
+  st.charts = [];
+  $("charts").innerHTML = "";
+  st.chartData = [metrics.map((m) => m.epoch), ...CHARTS.map(([k]) => metrics.map((m) => m[k]))];
+  CHARTS.forEach(([key, label], i) => {
+    const el = document.createElement("div");
+    el.dataset.key = key;
+    $("charts").appendChild(el);
+    const opts = {
+      title: label, width: 330, height: 190,
+      scales: { x: { time: false } },
+      series: [{ label: "epoch" }, { label, stroke: ["#2f6fdf", "#1f9d55", "#c0392b", "#8e44ad"][i], width: 2, points: { show: true, size: 4 } }],
+    };
+    st.charts.push(new uPlot(opts, [st.chartData[0], st.chartData[i + 1]], el));
+  });
+}
+
+function addMetrics(m) {
+  if (!st.chartData) return;
+  st.chartData[0].push(m.epoch);
+  CHARTS.forEach(([k], i) => st.chartData[i + 1].push(m[k]));
+  st.charts.forEach((c, i) => c.setData([st.chartData[0], st.chartData[i + 1]]));
+}
+
+async function selectJob(id) {
+  st.selectedJob = id;
+  $("chart-title").textContent = `job ${id}`;
+  try { buildCharts(await api(`jobs/${id}/metrics`)); } catch (e) { $("job-error").textContent = e.message; }
+  renderJobs();
+}
+
+function renderJobs() {
+  const body = $("jobs").querySelector("tbody");
+  body.innerHTML = "";
+  for (const j of [...st.jobs].reverse()) {
+    const tr = document.createElement("tr");
+    tr.className = j.id === st.selectedJob ? "selected" : "";
+    const name = j.spec.kind === "train" ? j.spec.preset : `eval ${j.spec.task}`;
+    tr.innerHTML = `<td title="${j.id}">${name}</td><td class="status-${j.status}">${j.status}</td><td>${j.epoch}</td><td></td>`;
+    tr.onclick = () => selectJob(j.id);
+    const actions = tr.lastChild;
+    if (j.status === "running") {
+      const stop = document.createElement("button"); stop.textContent = "Stop";
+      stop.onclick = async (e) => { e.stopPropagation(); try { await api(`jobs/${j.id}`, { method: "DELETE" }); } catch (err) { $("job-error").textContent = err.message; } };
+      actions.appendChild(stop);
     }
-    const params = new URLSearchParams(location.search);
-    if (params.has("task")) $("task").value = params.get("task");
-    if (params.has("seed")) $("seed").value = params.get("seed");
-    await loadPlan(false);
-    // `?run` plays a rollout right away (handy for links and screenshots).
-    if (params.has("run")) await runRollout();
-  } catch (e) {
-    showError(`cannot reach the server: ${e.message}`);
+    if (j.spec.kind === "train" && j.epoch > 0) {
+      const open = document.createElement("button"); open.textContent = "Open in player";
+      open.onclick = async (e) => { e.stopPropagation(); await openInPlayer(`runs/${j.id}/latest.safetensors`); };
+      actions.appendChild(open);
+    }
+    body.appendChild(tr);
   }
 }
-init();
+
+async function refreshJobs() {
+  try { st.jobs = await api("jobs"); renderJobs(); } catch (e) { $("job-error").textContent = e.message; }
+}
+
+async function openInPlayer(name) {
+  await loadCheckpointList();
+  $("controller").value = name;
+  $("tab-player").click();
+  await newEpisode();
+}
+
+$("job-start").onclick = async () => {
+  $("job-error").textContent = "";
+  const overrides = [
+    `ppo.epochs=${$("f-epochs").value}`, `ppo.n_envs=${$("f-envs").value}`,
+    `ppo.steps_per_epoch=${$("f-steps").value}`, `ppo.minibatch=${$("f-minibatch").value}`, `ppo.lr=${$("f-lr").value}`,
+  ];
+  try {
+    const job = await api("jobs", { body: { kind: "train", preset: $("preset").value, overrides, seed: Number($("f-seed").value) } });
+    await refreshJobs();
+    await selectJob(job.id);
+  } catch (e) { $("job-error").textContent = e.message; }
+};
+
+function drawLive() {
+  const c = $("live"); const g = c.getContext("2d");
+  const ev = st.live;
+  if (!ev) return;
+  const i = Math.min(ev.t, ev.states.length - 1);
+  const s = { ...ev.scene, agent: ev.states[i].slice(0, 2), box: ev.states[i].slice(2, 4) };
+  drawScene(g, c, s);
+  polyline(g, c, ev.plan.map((p) => [p[2], p[3]]), "rgba(230, 126, 34, 0.8)", 1.5);
+  drawBodies(g, c, s);
+  g.fillStyle = "#1d2330"; g.font = "12px system-ui";
+  g.fillText(`epoch ${ev.epoch} · step ${i} · ${ev.success ? "success" : "no success"}`, 8, c.height - 8);
+  if (ev.t < ev.states.length - 1) { ev.t += 2; requestAnimationFrame(drawLive); }
+}
+
+function connect() {
+  const ws = new WebSocket(`ws://${location.host}/api/ws`);
+  ws.onopen = () => ws.send(JSON.stringify({ subscribe: "*" }));
+  ws.onmessage = (msg) => {
+    const ev = JSON.parse(msg.data);
+    if (ev.type === "status") {
+      const i = st.jobs.findIndex((j) => j.id === ev.job);
+      if (i >= 0) st.jobs[i] = ev.info; else st.jobs.push(ev.info);
+      renderJobs();
+      if (ev.info.status !== "running") loadCheckpointList();
+    } else if (ev.type === "metrics") {
+      const j = st.jobs.find((j) => j.id === ev.job);
+      if (j) { j.epoch = ev.metrics.epoch; renderJobs(); }
+      if (ev.job === st.selectedJob) addMetrics(ev.metrics);
+    } else if (ev.type === "rollout" && ev.job === st.selectedJob) {
+      st.live = { ...ev, t: 0 };
+      $("live-note").textContent = `job ${ev.job}`;
+      drawLive();
+    }
+  };
+  ws.onclose = () => setTimeout(connect, 2000);
+}
+
+// ---------- start-up ----------
+
+async function loadCheckpointList() {
+  const sel = $("controller");
+  const keep = sel.value;
+  const rows = await api("checkpoints");
+  sel.innerHTML = '<option value="oracle">oracle (scripted)</option>';
+  for (const c of rows.filter((r) => !r.error && r.task === $("task").value)) {
+    const o = document.createElement("option");
+    o.value = c.name; o.textContent = `${c.name} (${c.model})`;
+    sel.appendChild(o);
+  }
+  if ([...sel.options].some((o) => o.value === keep)) sel.value = keep;
+}
+
+async function start() {
+  try {
+    const tasks = await api("tasks");
+    for (const t of tasks) {
+      const o = document.createElement("option"); o.value = t.id; o.textContent = t.id; $("task").appendChild(o);
+    }
+    for (const p of await api("presets")) {
+      const o = document.createElement("option"); o.value = p; o.textContent = p; $("preset").appendChild(o);
+    }
+    const params = new URLSearchParams(location.search);
+    if (params.get("task")) $("task").value = params.get("task");
+    if (params.get("seed")) $("seed").value = params.get("seed");
+    await loadCheckpointList();
+    if (params.get("controller")) $("controller").value = params.get("controller");
+    for (let l = 0; l < 4; l++) {
+      const o = document.createElement("option"); o.value = l; o.textContent = l; $("att-layer").appendChild(o);
+    }
+    $("att-layer").value = 3;
+    for (let h = 0; h < 2; h++) {
+      const o = document.createElement("option"); o.value = h; o.textContent = h; $("att-head").appendChild(o);
+    }
+    await init();
+    st.ready = true;
+    await newEpisode();
+    connect();
+    refreshJobs();
+  } catch (e) {
+    pill("player failed to load", "bad");
+    showError(String(e.message || e));
+  }
+  requestAnimationFrame(tick);
+}
+
+// What the end-to-end tests read; nothing in the page depends on it.
+window.tr2 = {
+  state: () => {
+    const cur = current()?.frame;
+    const att = $("attention").getContext("2d").getImageData(0, 0, $("attention").width, $("attention").height).data;
+    let inked = 0;
+    for (let i = 3; i < att.length; i += 4) if (att[i] > 0) inked++;
+    return {
+      ready: st.ready, frames: st.frames.length, step: cur?.step ?? 0, success: !!cur?.success, done: !!cur?.done,
+      plans: cur?.plans ?? 0, planPoints: cur?.plan.length ?? 0, planSource: st.planSource, playing: st.playing,
+      attentionInk: inked, stepMs: st.stepMs, prefillMs: st.prefillMs, frameMs: st.frameMs, digest: st.player?.digest() ?? null,
+      chartPoints: st.chartData ? st.chartData[0].length : 0, selectedJob: st.selectedJob,
+      box: cur?.scene.box, agent: cur?.scene.agent, goal: cur?.scene.goal, error: $("error").textContent,
+    };
+  },
+  loadEpisode,
+};
+
+start();

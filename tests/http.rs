@@ -7,8 +7,12 @@ use serde_json::{Value, json};
 use tr2_server::http::{AppState, MAX_BODY, app, resolve_inside};
 
 fn start() -> SocketAddr {
+    start_with(std::env::temp_dir().join(format!("tr2-http-runs-{}", std::process::id())))
+}
+
+fn start_with(runs: std::path::PathBuf) -> SocketAddr {
     let static_dir = std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../static"));
-    let state = AppState { static_dir, runs_dir: std::env::temp_dir().join("tr2-http-runs") };
+    let state = AppState::new(static_dir, runs, None);
     let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(1).enable_all().build().unwrap();
     let listener = rt.block_on(tokio::net::TcpListener::bind("127.0.0.1:0")).unwrap();
     let addr = listener.local_addr().unwrap();
@@ -25,6 +29,16 @@ fn post(addr: SocketAddr, path: &str, body: &str) -> (u16, Value) {
         agent().post(format!("http://{addr}{path}")).header("content-type", "application/json").send(body).unwrap();
     let status = res.status().as_u16();
     (status, res.body_mut().read_json().unwrap_or(Value::Null))
+}
+
+fn delete(addr: SocketAddr, path: &str) -> (u16, Value) {
+    let mut res = agent().delete(format!("http://{addr}{path}")).call().unwrap();
+    (res.status().as_u16(), res.body_mut().read_json().unwrap_or(Value::Null))
+}
+
+fn get_json(addr: SocketAddr, path: &str) -> (u16, Value) {
+    let (status, body) = get(addr, path);
+    (status, serde_json::from_str(&body).unwrap_or(Value::Null))
 }
 
 fn get(addr: SocketAddr, path: &str) -> (u16, String) {
@@ -128,4 +142,152 @@ fn the_oracle_rolls_out_server_side() {
         assert_eq!(status, code, "{body}: {v}");
         assert!(v["error"].is_string());
     }
+}
+
+type Socket = tungstenite::WebSocket<tungstenite::stream::MaybeTlsStream<std::net::TcpStream>>;
+
+fn ws(addr: SocketAddr, origin: Option<&str>) -> Result<Socket, tungstenite::Error> {
+    use tungstenite::client::IntoClientRequest;
+    let mut req = format!("ws://{addr}/api/ws").into_client_request().unwrap();
+    if let Some(o) = origin {
+        req.headers_mut().insert("origin", o.parse().unwrap());
+    }
+    tungstenite::connect(req).map(|(s, _)| s)
+}
+
+fn next_event(socket: &mut Socket) -> Value {
+    loop {
+        match socket.read().unwrap() {
+            tungstenite::Message::Text(t) => return serde_json::from_str(&t).unwrap(),
+            _ => continue,
+        }
+    }
+}
+
+#[test]
+fn a_training_job_streams_metrics_is_cancelled_and_is_listed_after_a_restart() {
+    let runs = std::env::temp_dir().join(format!("tr2-job-life-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&runs);
+    let addr = start_with(runs.clone());
+    let mut socket = ws(addr, Some(&format!("http://{addr}"))).expect("same-origin websocket");
+    // Many short epochs, so the job is still running when it is cancelled.
+    let spec = json!({"kind": "train", "preset": "box-pusher-gpt2", "seed": 3,
+        "overrides": ["ppo.epochs=1000", "ppo.n_envs=2", "ppo.steps_per_epoch=400", "ppo.minibatch=200"]});
+    let (status, job) = post(addr, "/api/jobs", &spec.to_string());
+    assert_eq!(status, 201, "{job}");
+    let id = job["id"].as_str().unwrap().to_string();
+    assert_eq!(job["status"], "running");
+    socket.send(tungstenite::Message::text(json!({"subscribe": id}).to_string())).unwrap();
+    let metrics = loop {
+        let ev = next_event(&mut socket);
+        if ev["type"] == "metrics" {
+            break ev;
+        }
+    };
+    assert_eq!(metrics["job"], id.as_str());
+    assert_eq!(metrics["metrics"]["epoch"], 1);
+    assert!(metrics["metrics"]["return_mean"].as_f64().unwrap().is_finite());
+    let (status, listed) = get_json(addr, &format!("/api/jobs/{id}"));
+    assert_eq!((status, listed["status"].as_str()), (200, Some("running")));
+    let (status, m) = get_json(addr, &format!("/api/jobs/{id}/metrics"));
+    assert_eq!(status, 200);
+    assert!(!m.as_array().unwrap().is_empty());
+    let (status, v) = delete(addr, &format!("/api/jobs/{id}"));
+    assert_eq!(status, 200, "{v}");
+    let done = loop {
+        let ev = next_event(&mut socket);
+        if ev["type"] == "status" && ev["info"]["status"] != "running" {
+            break ev;
+        }
+    };
+    assert_eq!(done["info"]["status"], "cancelled");
+    let (status, _) = delete(addr, &format!("/api/jobs/{id}"));
+    assert_eq!(status, 409, "a finished job cannot be cancelled again");
+
+    // A new server over the same runs folder lists the run, and its checkpoint is served.
+    let addr = start_with(runs.clone());
+    let (_, jobs) = get_json(addr, "/api/jobs");
+    let row = jobs.as_array().unwrap().iter().find(|j| j["id"] == id.as_str()).expect("the run is listed");
+    assert_eq!(row["status"], "cancelled");
+    assert!(row["epoch"].as_u64().unwrap() >= 1);
+    let (_, cks) = get_json(addr, "/api/checkpoints");
+    let name = format!("runs/{id}/latest.safetensors");
+    assert!(cks.as_array().unwrap().iter().any(|c| c["name"] == name.as_str()), "{cks}");
+    let mut res = agent().get(format!("http://{addr}/api/checkpoints/{name}")).call().unwrap();
+    assert_eq!(res.status().as_u16(), 200);
+    let bytes = res.body_mut().with_config().limit(64 << 20).read_to_vec().unwrap();
+    let device = tr2_core::burn::tensor::Device::flex();
+    let ck = tr2_core::model::checkpoint::Checkpoint::from_bytes(&bytes, &device).expect("a loadable checkpoint");
+    assert_eq!(ck.header.task, "box-pusher");
+    std::fs::remove_dir_all(&runs).ok();
+}
+
+#[test]
+fn an_eval_job_reports_the_oracle_success_rate() {
+    let addr = start();
+    let spec = json!({"kind": "eval", "checkpoint": "oracle", "task": "box-pusher", "episodes": 4, "seed": 0});
+    let (status, job) = post(addr, "/api/jobs", &spec.to_string());
+    assert_eq!(status, 201, "{job}");
+    let id = job["id"].as_str().unwrap();
+    let info = loop {
+        let (_, info) = get_json(addr, &format!("/api/jobs/{id}"));
+        if info["status"] != "running" {
+            break info;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    };
+    assert_eq!(info["status"], "done", "{info}");
+    assert_eq!(info["result"]["episodes"], 4);
+    assert_eq!(info["result"]["successes"], 4);
+}
+
+#[test]
+fn bad_jobs_and_cross_origin_sockets_are_refused() {
+    let addr = start();
+    for (body, code, needle) in [
+        (json!({"kind": "train", "preset": "nope"}), 422, "unknown preset"),
+        (json!({"kind": "train", "preset": "box-pusher-gpt2", "overrides": ["ppo.n_envs=7"]}), 422, "divisible"),
+        (json!({"kind": "train", "preset": "box-pusher-gpt2", "overrides": ["ppo.nope=1"]}), 422, "unknown key"),
+        (json!({"kind": "train", "preset": "../../etc/passwd"}), 422, "unknown preset"),
+        (
+            json!({"kind": "eval", "checkpoint": "../x.safetensors", "task": "box-pusher", "episodes": 4}),
+            422,
+            "no checkpoint",
+        ),
+        (json!({"kind": "eval", "checkpoint": "oracle", "task": "box-pusher", "episodes": 0}), 422, "episodes"),
+        (json!({"kind": "eval", "checkpoint": "oracle", "task": "nope", "episodes": 4}), 422, "unknown task"),
+        (json!({"kind": "dance"}), 422, "kind"),
+    ] {
+        let (status, v) = post(addr, "/api/jobs", &body.to_string());
+        assert_eq!(status, code, "{body}: {v}");
+        assert!(v["error"].as_str().unwrap().contains(needle), "{body}: {v}");
+    }
+    let (status, v) = post(addr, "/api/jobs", "{oops");
+    assert_eq!(status, 400, "{v}");
+    let (status, _) = get_json(addr, "/api/jobs/..%2F..%2Fetc");
+    assert_eq!(status, 400);
+    let (status, _) = get_json(addr, "/api/jobs/no-such-job");
+    assert_eq!(status, 404);
+    let (status, _) = delete(addr, "/api/jobs/no-such-job");
+    assert_eq!(status, 404);
+    let (status, presets) = get_json(addr, "/api/presets");
+    assert_eq!(status, 200);
+    assert!(presets.as_array().unwrap().iter().any(|p| p == "box-pusher-gpt2"));
+
+    match ws(addr, Some("http://evil.example")) {
+        Err(tungstenite::Error::Http(res)) => assert_eq!(res.status().as_u16(), 403),
+        other => panic!("a cross-origin websocket must get 403, got {:?}", other.map(|_| ())),
+    }
+    // A bad message gets an error reply; an oversized one closes the socket.
+    let mut socket = ws(addr, None).unwrap();
+    socket.send(tungstenite::Message::text("{\"dance\": 1}")).unwrap();
+    assert_eq!(next_event(&mut socket)["type"], "error");
+    socket.send(tungstenite::Message::text("x".repeat(MAX_BODY + 1))).unwrap();
+    let closed = loop {
+        match socket.read() {
+            Ok(tungstenite::Message::Close(_)) | Err(_) => break true,
+            Ok(_) => continue,
+        }
+    };
+    assert!(closed);
 }

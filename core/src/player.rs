@@ -1,11 +1,12 @@
-//! An interactive episode for the workbench: a trajectory env, a controller
-//! and the frames a viewer draws. The browser (wasm) and the server share it.
+//! An interactive episode for the workbench: a trajectory env, a controller,
+//! interventions, automatic re-planning and the frames a viewer draws. The
+//! browser (wasm) and the server share it.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
-use crate::controller::Controller;
-use crate::env::StepInfo;
-use crate::rollout::RolloutError;
+use crate::controller::{Attention, Controller};
+use crate::env::{Intervention, StepInfo};
+use crate::rollout::{EpisodeDigest, RolloutError};
 use crate::task;
 use crate::traj_env::{TrajConfig, TrajObs, TrajectoryEnv};
 
@@ -18,6 +19,8 @@ pub struct Frame {
     pub scene: serde_json::Value,
     /// The full-resolution plan being followed.
     pub plan: Vec<Vec<f32>>,
+    /// The sub-sampled plan the policy reads (one state per plan token).
+    pub tokens: Vec<Vec<f32>>,
     /// The matcher's farthest plan index.
     pub farthest: usize,
     /// The plan index matched on this step (0 when none).
@@ -30,6 +33,35 @@ pub struct Frame {
     pub success: bool,
     /// Whether the episode has ended.
     pub done: bool,
+    /// Plans followed in this episode, the first included.
+    pub plans: usize,
+}
+
+/// When the player re-plans by itself (paper §3.4), from f(current state) with the heuristic.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AutoReplan {
+    /// Re-plan when the plan's last state is matched but the task is not solved.
+    pub on_final: bool,
+    /// Re-plan after this many steps on one plan.
+    pub timeout: Option<usize>,
+    /// Re-plan after this many consecutive steps without any match.
+    pub lost_for: Option<usize>,
+    /// Most plans per episode, the first included.
+    pub max_plans: usize,
+}
+
+impl Default for AutoReplan {
+    fn default() -> Self {
+        Self { on_final: false, timeout: None, lost_for: None, max_plans: 16 }
+    }
+}
+
+impl AutoReplan {
+    /// Whether any trigger is on.
+    pub fn enabled(&self) -> bool {
+        self.on_final || self.timeout.is_some() || self.lost_for.is_some()
+    }
 }
 
 /// One episode of one task, driven step by step by a controller.
@@ -38,6 +70,10 @@ pub struct Player {
     controller: Box<dyn Controller>,
     obs: TrajObs,
     seed: u64,
+    auto: AutoReplan,
+    since_plan: usize,
+    digest: EpisodeDigest,
+    actions: Vec<Vec<f32>>,
     /// The last step's reward and info.
     last: Option<(f32, StepInfo)>,
 }
@@ -48,26 +84,59 @@ impl Player {
         let mut env = TrajectoryEnv::new(task::make(task_id)?, TrajConfig { early_success: true, ..traj });
         let obs = env.reset(seed)?;
         let controller = env.task().oracle();
-        Ok(Self { env, controller, obs, seed, last: None })
+        let digest = EpisodeDigest::new(&obs.obs);
+        Ok(Self {
+            env,
+            controller,
+            obs,
+            seed,
+            auto: AutoReplan::default(),
+            since_plan: 0,
+            digest,
+            actions: Vec::new(),
+            last: None,
+        })
     }
 
-    /// Hands control to `controller` (the oracle, a policy, …).
+    /// Hands control to `controller` (the oracle, a policy, …); the episode goes on.
     pub fn set_controller(&mut self, controller: Box<dyn Controller>) {
         self.controller = controller;
     }
 
-    /// Restarts the episode and follows a plan dreamed from a sketch; the old plan stays on error.
+    /// Sets the automatic re-planning triggers.
+    pub fn set_auto_replan(&mut self, auto: AutoReplan) {
+        self.auto = auto;
+    }
+
+    /// Restarts the episode with the heuristic plan.
+    pub fn restart(&mut self) -> Result<Frame, RolloutError> {
+        let obs = self.env.reset(self.seed)?;
+        self.restarted(obs);
+        Ok(self.frame())
+    }
+
+    /// Restarts the episode and follows a plan dreamed from a sketch; the old episode goes on if the sketch is refused.
     pub fn set_sketch(&mut self, sketch: &[[f32; 2]]) -> Result<Frame, RolloutError> {
-        let raw = self.env.task().plan_from_sketch(sketch)?;
-        self.obs = self.env.reset(self.seed)?;
-        self.obs = self.env.set_plan(&raw)?;
-        self.last = None;
+        // Dream from the episode's initial state, so that the sketch is checked before anything is lost.
+        let mut probe = TrajectoryEnv::new(task::make(&self.env.task().info().id)?, self.env.config().clone());
+        probe.reset(self.seed)?;
+        let raw = probe.task().plan_from_sketch(sketch)?;
+        probe.set_plan(&raw)?;
+        let obs = self.env.reset_with_sketch(self.seed, sketch)?;
+        self.restarted(obs);
         Ok(self.frame())
     }
 
     /// Re-plans from the current state with the heuristic.
     pub fn replan(&mut self) -> Result<Frame, RolloutError> {
         self.obs = self.env.replan(self.seed as usize % 4)?;
+        self.since_plan = 0;
+        Ok(self.frame())
+    }
+
+    /// Drags or kicks a body mid-episode.
+    pub fn intervene(&mut self, iv: &Intervention) -> Result<Frame, RolloutError> {
+        self.obs = self.env.intervene(iv)?;
         Ok(self.frame())
     }
 
@@ -80,11 +149,35 @@ impl Player {
             }
             let action = self.controller.act(&self.env, &self.obs);
             let (obs, r) = self.env.step(&action)?;
+            self.digest.step(&action, &obs.obs, r.reward);
+            self.actions.push(action);
             self.obs = obs;
+            self.since_plan += 1;
+            let success = r.info.success;
             self.last = Some((r.reward, r.info));
+            if !self.env.is_over() && self.replan_due(success) {
+                self.replan()?;
+            }
             frames.push(self.frame());
         }
         Ok(frames)
+    }
+
+    fn replan_due(&self, success: bool) -> bool {
+        let a = &self.auto;
+        a.enabled()
+            && self.env.plans_made() < a.max_plans
+            && ((a.on_final && self.env.plan_done() && !success)
+                || a.timeout.is_some_and(|t| self.since_plan >= t)
+                || a.lost_for.is_some_and(|m| self.env.unmatched_steps() >= m))
+    }
+
+    fn restarted(&mut self, obs: TrajObs) {
+        self.digest = EpisodeDigest::new(&obs.obs);
+        self.obs = obs;
+        self.actions.clear();
+        self.since_plan = 0;
+        self.last = None;
     }
 
     /// The current frame.
@@ -95,13 +188,35 @@ impl Player {
             step: self.env.task().steps(),
             scene: self.env.task().scene(),
             plan: self.env.plan().full.clone(),
+            tokens: self.env.plan().tokens.clone(),
             farthest: ms.farthest,
             closest: ms.closest,
             terms: info.terms,
             reward,
             success: info.success,
             done: self.env.is_over(),
+            plans: self.env.plans_made(),
         }
+    }
+
+    /// What the controller attended to at the last step (transformer policies recording attention).
+    pub fn attention(&self) -> Option<&Attention> {
+        self.controller.attention()
+    }
+
+    /// SHA-256 of the episode so far, as `tr2 rollout` computes it.
+    pub fn digest(&self) -> String {
+        self.digest.hex()
+    }
+
+    /// The actions taken since the episode started.
+    pub fn actions(&self) -> &[Vec<f32>] {
+        &self.actions
+    }
+
+    /// The episode's env seed.
+    pub fn seed(&self) -> u64 {
+        self.seed
     }
 
     /// The trajectory env (for attention maps, inputs, …).
@@ -113,6 +228,7 @@ impl Player {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::rollout::{EpisodeOptions, run_episode};
 
     #[test]
     fn the_oracle_plays_an_episode_to_success() {
@@ -127,14 +243,68 @@ mod tests {
     }
 
     #[test]
-    fn sketches_restart_the_episode_and_bad_ones_keep_the_plan() {
+    fn the_player_digest_equals_the_rollout_digest() {
+        for seed in [0, 5] {
+            let mut p = Player::new("box-pusher", seed, TrajConfig::default()).unwrap();
+            p.step(300).unwrap();
+            let mut env = TrajectoryEnv::new(task::make("box-pusher").unwrap(), TrajConfig::default());
+            let mut oracle = env.task().oracle();
+            let report = run_episode(&mut env, oracle.as_mut(), seed, &EpisodeOptions::default()).unwrap();
+            assert_eq!(p.digest(), report.digest);
+            assert_eq!(p.actions().len(), report.steps);
+        }
+    }
+
+    #[test]
+    fn sketches_restart_the_episode_and_bad_ones_keep_it() {
         let mut p = Player::new("box-pusher", 3, TrajConfig::default()).unwrap();
         p.step(10).unwrap();
-        let before = p.frame().plan;
+        let before = p.frame();
         assert!(p.set_sketch(&[[0.0, 0.0], [f32::NAN, 0.0]]).is_err());
-        assert_eq!(p.frame().plan, before);
+        assert!(p.set_sketch(&[]).is_err());
+        assert_eq!(p.frame(), before, "a refused sketch changes nothing");
         let f = p.set_sketch(&[[0.1, 0.1], [0.4, 0.4]]).unwrap();
-        assert_eq!(f.step, 0);
-        assert_ne!(f.plan, before);
+        assert_eq!((f.step, f.plans), (0, 1));
+        assert_ne!(f.plan, before.plan);
+        assert!(p.actions().is_empty());
+    }
+
+    #[test]
+    fn dragging_the_box_is_seen_at_once_and_bad_drags_are_refused() {
+        let mut p = Player::new("box-pusher", 4, TrajConfig::default()).unwrap();
+        p.step(5).unwrap();
+        let f = p.intervene(&Intervention::Place { body: "box".into(), xy: [0.3, -0.2] }).unwrap();
+        let moved: [f32; 2] = serde_json::from_value(f.scene["box"].clone()).unwrap();
+        assert_eq!(moved, [0.3, -0.2]);
+        assert!(p.env().task().observe().ends_with(&[0.3, -0.2]));
+        let err = p.intervene(&Intervention::Place { body: "goal".into(), xy: [0.0, 0.0] }).unwrap_err();
+        assert!(err.to_string().contains("unknown body `goal`"), "{err}");
+        let err = p.intervene(&Intervention::Impulse { body: "box".into(), impulse: [f32::NAN, 0.0] }).unwrap_err();
+        assert!(err.to_string().contains("non-finite"), "{err}");
+        // A kick to +x leaves the agent further along x than the same step without it.
+        let mut twin = Player::new("box-pusher", 4, TrajConfig::default()).unwrap();
+        twin.step(5).unwrap();
+        twin.intervene(&Intervention::Place { body: "box".into(), xy: [0.3, -0.2] }).unwrap();
+        p.intervene(&Intervention::Impulse { body: "agent".into(), impulse: [50.0, 0.0] }).unwrap();
+        p.step(1).unwrap();
+        twin.step(1).unwrap();
+        let x = |p: &Player| p.frame().scene["agent"][0].as_f64().unwrap();
+        assert!(x(&p) > x(&twin) + 1e-3, "{} vs {}", x(&p), x(&twin));
+    }
+
+    #[test]
+    fn moving_the_box_away_triggers_auto_replanning() {
+        let mut p = Player::new("box-pusher", 2, TrajConfig::default()).unwrap();
+        p.set_auto_replan(AutoReplan { lost_for: Some(5), ..AutoReplan::default() });
+        p.step(20).unwrap();
+        assert_eq!(p.frame().plans, 1);
+        assert!(!p.frame().done);
+        let scene = p.frame().scene;
+        let away = [-scene["goal"][0].as_f64().unwrap() as f32, -scene["goal"][1].as_f64().unwrap() as f32];
+        p.intervene(&Intervention::Place { body: "box".into(), xy: away }).unwrap();
+        let frames = p.step(400).unwrap();
+        let last = frames.last().unwrap();
+        assert!(last.plans >= 2, "plans {}", last.plans);
+        assert!(last.success, "the oracle follows the new plan to the goal");
     }
 }

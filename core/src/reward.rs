@@ -36,6 +36,8 @@ pub struct MatchState {
 pub struct MatchOutcome {
     /// `farthest` moved forward on this step.
     pub improved: bool,
+    /// Some plan state within `max_skip` of `farthest` matched (tracking is not lost).
+    pub matched: bool,
     /// Weighted distance to the plan state at `farthest` (after the update).
     pub d_farthest: f32,
     /// Weighted distance to the plan's last state.
@@ -58,6 +60,12 @@ impl RewardTerms {
     pub fn total(&self) -> f32 {
         self.progress + self.end_bonus + self.task
     }
+}
+
+/// tanh from the portable libm: the platform's tanhf may differ by an ulp between native
+/// and wasm, and rewards enter the rollout digest.
+fn tanh(x: f32) -> f32 {
+    libm::tanhf(x)
 }
 
 fn norm(a: &[f32], b: &[f32]) -> f32 {
@@ -97,8 +105,9 @@ pub fn match_step(
         }
     }
     let mut improved = false;
+    let matched = matches!(best, Some((c, _)) if c < state.farthest + cfg.max_skip);
     match best {
-        Some((c, _)) if c < state.farthest + cfg.max_skip => {
+        Some((c, _)) if matched => {
             state.closest = c;
             if c > state.farthest {
                 state.farthest = c;
@@ -109,6 +118,7 @@ pub fn match_step(
     }
     MatchOutcome {
         improved,
+        matched,
         d_farthest: weighted_distance(hl, &plan[state.farthest], agent_dims),
         d_last: weighted_distance(hl, &plan[plan.len() - 1], agent_dims),
     }
@@ -126,9 +136,9 @@ pub fn trajectory_reward(
     let frac = if last == 0 { 1.0 } else { state.farthest as f32 / last as f32 };
     let mut terms = RewardTerms { task: cfg.task_weight * task_reward, ..Default::default() };
     if outcome.improved {
-        terms.progress = (10.0 + 50.0 * frac) * (1.0 - (cfg.w * outcome.d_farthest).tanh());
+        terms.progress = (10.0 + 50.0 * frac) * (1.0 - tanh(cfg.w * outcome.d_farthest));
     } else if state.farthest + cfg.end_window > last {
-        terms.end_bonus = cfg.end_bonus * (1.0 - (cfg.w * outcome.d_last).tanh());
+        terms.end_bonus = cfg.end_bonus * (1.0 - tanh(cfg.w * outcome.d_last));
     }
     terms
 }
@@ -219,7 +229,7 @@ mod tests {
     fn end_window_pays_before_the_last_state() {
         let c = RewardConfig { end_window: 4, ..cfg() };
         let st = MatchState { farthest: 6, closest: 6 };
-        let out = MatchOutcome { improved: false, d_farthest: 0.0, d_last: 0.0 };
+        let out = MatchOutcome { improved: false, matched: false, d_farthest: 0.0, d_last: 0.0 };
         assert_eq!(trajectory_reward(&out, &st, 10, 0.0, &c).end_bonus, 5.0);
         let st = MatchState { farthest: 5, closest: 5 };
         assert_eq!(trajectory_reward(&out, &st, 10, 0.0, &c).end_bonus, 0.0);

@@ -67,9 +67,35 @@ pub enum RolloutError {
     Env(#[from] EnvError),
 }
 
-fn hash_floats(h: &mut Sha256, xs: &[f32]) {
-    for x in xs {
-        h.update(x.to_bits().to_le_bytes());
+/// SHA-256 over every observation, action and reward bit of an episode, in step order:
+/// equal digests mean bit-identical rollouts (native and wasm alike).
+#[derive(Clone)]
+pub struct EpisodeDigest(Sha256);
+
+impl EpisodeDigest {
+    /// Starts from the reset observation.
+    pub fn new(obs: &[f32]) -> Self {
+        let mut d = Self(Sha256::new());
+        d.floats(obs);
+        d
+    }
+
+    /// Adds one step: the action taken, the observation and the reward it led to.
+    pub fn step(&mut self, action: &[f32], obs: &[f32], reward: f32) {
+        self.floats(action);
+        self.floats(obs);
+        self.floats(&[reward]);
+    }
+
+    /// The digest so far, as lowercase hex.
+    pub fn hex(&self) -> String {
+        self.0.clone().finalize().iter().map(|b| format!("{b:02x}")).collect()
+    }
+
+    fn floats(&mut self, xs: &[f32]) {
+        for x in xs {
+            self.0.update(x.to_bits().to_le_bytes());
+        }
     }
 }
 
@@ -83,15 +109,12 @@ pub fn run_episode(
     let max_steps = opts.max_steps.unwrap_or(env.task().info().max_steps);
     env.task_mut().set_max_steps(max_steps);
     let mut obs = env.reset(seed)?;
-    let mut h = Sha256::new();
-    hash_floats(&mut h, &obs.obs);
+    let mut digest = EpisodeDigest::new(&obs.obs);
     let (mut ret, mut steps, mut since_plan) = (0.0f32, 0usize, 0usize);
     let success = loop {
         let action = controller.act(env, &obs);
         let (next, r) = env.step(&action)?;
-        hash_floats(&mut h, &action);
-        hash_floats(&mut h, &next.obs);
-        hash_floats(&mut h, &[r.reward]);
+        digest.step(&action, &next.obs, r.reward);
         ret += r.reward;
         steps += 1;
         since_plan += 1;
@@ -105,8 +128,7 @@ pub fn run_episode(
             since_plan = 0;
         }
     };
-    let digest = h.finalize().iter().map(|b| format!("{b:02x}")).collect();
-    Ok(EpisodeReport { seed, success, steps, ret, plans: env.plans_made(), digest })
+    Ok(EpisodeReport { seed, success, steps, ret, plans: env.plans_made(), digest: digest.hex() })
 }
 
 /// A success rate over fixed seeds, with the fields the CLI prints.

@@ -4,7 +4,7 @@
 use serde::Serialize;
 
 use crate::controller::{BoxPusherOracle, Controller};
-use crate::env::{BoxPusher, BoxPusherConfig, Env, EnvError, EnvSpec, StepResult, TimeLimit};
+use crate::env::{BoxPusher, BoxPusherConfig, Env, EnvError, EnvSpec, Intervention, StepResult, TimeLimit};
 use crate::plan::{self, PlanConfig, PlanError, StateLayout, box_pusher::AxisOrder};
 use crate::reward::RewardConfig;
 
@@ -49,6 +49,10 @@ pub trait TaskEnv: Env {
     fn steps(&self) -> usize;
     /// Changes the episode length limit.
     fn set_max_steps(&mut self, max_steps: usize);
+    /// The current low-level observation (after an intervention, before the next step).
+    fn observe(&self) -> Vec<f32>;
+    /// Applies a person's drag or kick to one of the task's movable bodies.
+    fn intervene(&mut self, iv: &Intervention) -> Result<(), EnvError>;
 }
 
 /// Why a task could not be built.
@@ -183,6 +187,12 @@ impl TaskEnv for BoxPusherTask {
     }
     fn set_max_steps(&mut self, max_steps: usize) {
         self.env.set_max_steps(max_steps);
+    }
+    fn observe(&self) -> Vec<f32> {
+        plan::box_pusher::high_level(&self.env().layout())
+    }
+    fn intervene(&mut self, iv: &Intervention) -> Result<(), EnvError> {
+        self.env_mut().intervene(iv)
     }
 }
 

@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::env::{EnvError, StepInfo, StepResult};
+use crate::env::{EnvError, Intervention, StepInfo, StepResult};
 use crate::plan::{PlanError, PlanTokens, ProcessedPlan};
 use crate::reward::{self, MatchState, RewardConfig};
 use crate::task::TaskEnv;
@@ -50,6 +50,8 @@ pub struct TrajectoryEnv {
     plan_version: u64,
     plans_made: usize,
     matcher: MatchState,
+    /// Consecutive steps on which no plan state matched.
+    unmatched: usize,
     /// `[k, frame_dim]` ring of frames, oldest first.
     frames: Vec<f32>,
     /// How many of the newest frames belong to the current plan segment.
@@ -74,6 +76,7 @@ impl TrajectoryEnv {
             plan_version: 0,
             plans_made: 0,
             matcher: MatchState::default(),
+            unmatched: 0,
             frames: vec![0.0; k * frame_dim],
             valid: 0,
             obs: Vec::new(),
@@ -116,6 +119,11 @@ impl TrajectoryEnv {
         self.over
     }
 
+    /// Consecutive steps on which no plan state matched (0 after a plan is installed).
+    pub fn unmatched_steps(&self) -> usize {
+        self.unmatched
+    }
+
     /// Plans made in this episode (1 after reset).
     pub fn plans_made(&self) -> usize {
         self.plans_made
@@ -153,6 +161,18 @@ impl TrajectoryEnv {
         Ok(self.observe())
     }
 
+    /// Applies a person's drag or kick; the newest frame shows the moved world at once.
+    pub fn intervene(&mut self, iv: &Intervention) -> Result<TrajObs, EnvError> {
+        if self.over {
+            return Err(EnvError::EpisodeOver);
+        }
+        self.task.intervene(iv)?;
+        self.obs = self.task.observe();
+        let last = self.frames.len() - self.frame_dim();
+        self.frames[last..last + self.obs.len()].copy_from_slice(&self.obs);
+        Ok(self.observe())
+    }
+
     /// Replaces the plan with `raw` high-level states (validated; the old plan stays on error).
     pub fn set_plan(&mut self, raw: &[Vec<f32>]) -> Result<TrajObs, PlanError> {
         self.install_plan(raw)?;
@@ -165,6 +185,7 @@ impl TrajectoryEnv {
         self.plan_version += 1;
         self.plans_made += 1;
         self.matcher = MatchState::default();
+        self.unmatched = 0;
         // Matching runs on reset too, so the first step's progress is measured from here.
         let hl = self.task.high_level_state();
         reward::match_step(&self.plan.full, info.layout.agent_dims, &hl, &self.reward, &mut self.matcher);
@@ -214,6 +235,7 @@ impl TrajectoryEnv {
         let hl = self.task.high_level_state();
         let task_reward = inner.info.term("task").unwrap_or(inner.reward);
         let outcome = reward::match_step(&self.plan.full, info.layout.agent_dims, &hl, &self.reward, &mut self.matcher);
+        self.unmatched = if outcome.matched { 0 } else { self.unmatched + 1 };
         let terms = reward::trajectory_reward(&outcome, &self.matcher, self.plan.full.len(), task_reward, &self.reward);
         let success = inner.info.success;
         let terminated = inner.terminated || (self.cfg.early_success && success);

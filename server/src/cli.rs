@@ -35,6 +35,9 @@ enum Command {
         /// Folder of the UI's files and shipped checkpoints.
         #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/../static"))]
         static_dir: PathBuf,
+        /// Serve the last built wasm player instead of rebuilding it (needs no cargo).
+        #[arg(long)]
+        skip_web_build: bool,
     },
     /// List the registered tasks.
     Envs {
@@ -68,6 +71,9 @@ enum Command {
         /// Env seed.
         #[arg(long, default_value_t = 0)]
         seed: u64,
+        /// A checkpoint to act with (its deterministic mean action); overrides --controller.
+        #[arg(long)]
+        checkpoint: Option<PathBuf>,
         #[command(flatten)]
         episode: EpisodeArgs,
         /// Print JSON.
@@ -248,14 +254,17 @@ where
             "127.0.0.1:8080".parse()?,
             PathBuf::from("runs"),
             PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../static")),
+            false,
         ),
-        Some(Command::Serve { addr, runs_dir, static_dir }) => serve(addr, runs_dir, static_dir),
+        Some(Command::Serve { addr, runs_dir, static_dir, skip_web_build }) => {
+            serve(addr, runs_dir, static_dir, skip_web_build)
+        }
         Some(Command::Envs { json }) => envs(json, out),
         Some(Command::Plan { task, seed, sketch, out: path }) => {
             plan(&task, seed, sketch.as_deref(), path.as_deref(), out)
         }
-        Some(Command::Rollout { task, controller, seed, episode, json }) => {
-            rollout_one(&task, controller, seed, &episode, json, out)
+        Some(Command::Rollout { task, controller, seed, checkpoint, episode, json }) => {
+            rollout_one(&task, controller, seed, checkpoint.as_deref(), &episode, json, out)
         }
         Some(Command::Eval { task, controller, episodes, seed, checkpoint, episode, json }) => {
             if episodes == 0 {
@@ -277,7 +286,7 @@ where
                 max_epochs,
                 progress: !no_progress,
             };
-            crate::train::train(&args, out, crate::train::stop_on_ctrl_c())
+            crate::train::train(&args, out, crate::train::stop_on_ctrl_c(), &mut |_, _| {})
         }
         Some(Command::Bench { what: BenchKind::Env { json, seconds } }) => {
             let rates = crate::bench::env_steps_per_second(seconds)?;
@@ -378,22 +387,33 @@ fn rollout_one(
     task_id: &str,
     kind: ControllerKind,
     seed: u64,
+    checkpoint: Option<&Path>,
     args: &EpisodeArgs,
     json: bool,
     out: &mut dyn Write,
 ) -> Result<()> {
-    let traj = TrajConfig { early_success: true, ..Default::default() };
-    let mut env = TrajectoryEnv::new(task::make(task_id)?, traj);
-    let mut controller = make_controller(kind, &env, seed);
+    let (mut env, mut controller, who) = match checkpoint {
+        Some(path) => {
+            let device = crate::bench::device();
+            let ck = Checkpoint::load(path, &device).with_context(|| format!("loading {}", path.display()))?;
+            let m = ck.header.model.clone();
+            let traj = TrajConfig { k: m.k, prev_action: m.prev_action, early_success: true };
+            let env = TrajectoryEnv::new(task::make(task_id)?, traj);
+            let t = env.task();
+            ck.check_layout(&t.spec().observation_names, &t.info().layout.names, t.spec().action.dim())?;
+            let policy: Box<dyn Controller> = Box::new(PolicyController::new(ck.net, m, &device));
+            (env, policy, path.display().to_string())
+        }
+        None => {
+            let env =
+                TrajectoryEnv::new(task::make(task_id)?, TrajConfig { early_success: true, ..Default::default() });
+            let c = make_controller(kind, &env, seed);
+            (env, c, format!("{kind:?}").to_lowercase())
+        }
+    };
     let report = rollout::run_episode(&mut env, controller.as_mut(), seed, &args.options())?;
     if json {
-        writeln!(
-            out,
-            "{}",
-            serde_json::to_string(
-                &json!({"task": task_id, "controller": format!("{kind:?}").to_lowercase(), "report": report})
-            )?
-        )?;
+        writeln!(out, "{}", serde_json::to_string(&json!({"task": task_id, "controller": who, "report": report}))?)?;
     } else {
         writeln!(
             out,
@@ -517,10 +537,17 @@ fn summary(who: &str, r: &rollout::EvalReport) -> String {
     )
 }
 
-fn serve(addr: std::net::SocketAddr, runs_dir: PathBuf, static_dir: PathBuf) -> Result<()> {
+fn serve(addr: std::net::SocketAddr, runs_dir: PathBuf, static_dir: PathBuf, skip_web_build: bool) -> Result<()> {
     if !static_dir.is_dir() {
         bail!("the UI folder {} does not exist (set --static-dir)", static_dir.display());
     }
-    let state = crate::http::AppState { static_dir, runs_dir };
+    let root = crate::webbuild::workspace_root();
+    let pkg = crate::webbuild::pkg_dir(&root);
+    if !skip_web_build {
+        eprintln!("building the wasm player (the first build takes a few minutes)…");
+        crate::webbuild::build(&root, &pkg)
+            .context("building the wasm player (use --skip-web-build to serve without it)")?;
+    }
+    let state = crate::http::AppState::new(static_dir, runs_dir, pkg.is_dir().then_some(pkg));
     tokio::runtime::Builder::new_multi_thread().enable_all().build()?.block_on(crate::http::serve(addr, state))
 }

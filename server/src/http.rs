@@ -20,25 +20,39 @@ use tr2_core::controller::PolicyController;
 use tr2_core::model::checkpoint::{Checkpoint, MAX_BYTES};
 use tr2_core::plan::MAX_PLAN_POINTS;
 use tr2_core::player::Player;
+use tr2_core::ppo::EpochMetrics;
 use tr2_core::rollout::RolloutError;
 use tr2_core::task;
 use tr2_core::traj_env::{TrajConfig, TrajectoryEnv};
+
+use crate::jobs::{JobInfo, JobSpec, Jobs, valid_id};
 
 /// Largest request body accepted.
 pub const MAX_BODY: usize = 1 << 20;
 
 /// What the handlers share.
-#[derive(Clone, Debug)]
+#[derive(Clone)]
 pub struct AppState {
     /// The UI's files (`static/`); shipped checkpoints live in its `models/` folder.
     pub static_dir: PathBuf,
-    /// Where training runs are kept.
-    pub runs_dir: PathBuf,
+    /// The generated wasm player and its JS glue, served at `/pkg`.
+    pub pkg_dir: Option<PathBuf>,
+    /// Training and eval jobs (their runs live in the runs folder).
+    pub jobs: Arc<Jobs>,
+}
+
+impl AppState {
+    /// State for the UI in `static_dir`, runs in `runs_dir`, presets from `server/configs`.
+    pub fn new(static_dir: PathBuf, runs_dir: PathBuf, pkg_dir: Option<PathBuf>) -> Self {
+        let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs");
+        let jobs = Arc::new(Jobs::new(runs_dir, configs, static_dir.join("models")));
+        Self { static_dir, pkg_dir, jobs }
+    }
 }
 
 /// An error answered as `{"error": message}` with its status code.
 #[derive(Debug)]
-pub struct ApiError(StatusCode, String);
+pub struct ApiError(pub StatusCode, pub String);
 
 impl ApiError {
     fn bad(msg: impl ToString) -> Self {
@@ -66,9 +80,17 @@ pub fn app(state: AppState) -> Router {
         .route("/rollout", post(rollout))
         .route("/checkpoints", get(checkpoints))
         .route("/checkpoints/{*name}", get(checkpoint_bytes))
+        .route("/presets", get(presets))
+        .route("/jobs", get(list_jobs).post(start_job))
+        .route("/jobs/{id}", get(get_job).delete(cancel_job))
+        .route("/jobs/{id}/metrics", get(job_metrics))
+        .route("/ws", get(crate::ws::upgrade))
         .fallback(|| async { ApiError::not_found("no such API route") });
-    Router::new()
-        .nest("/api", api)
+    let mut router = Router::new().nest("/api", api);
+    if let Some(pkg) = &state.pkg_dir {
+        router = router.nest_service("/pkg", ServeDir::new(pkg));
+    }
+    router
         .fallback_service(files)
         .layer(DefaultBodyLimit::max(MAX_BODY))
         .layer(TimeoutLayer::with_status_code(StatusCode::REQUEST_TIMEOUT, Duration::from_secs(30)))
@@ -168,10 +190,7 @@ async fn rollout(
     }
     let checkpoint = match req.controller.as_str() {
         "oracle" => None,
-        name => Some(
-            resolve_inside(&models_dir(&state), name)
-                .ok_or_else(|| ApiError::not_found(format!("no checkpoint `{name}`")))?,
-        ),
+        name => Some(state.jobs.checkpoint_path(name).map_err(ApiError::not_found)?),
     };
     // Physics and inference are CPU work: keep them off the async workers.
     tokio::task::spawn_blocking(move || -> ApiResult<Value> {
@@ -209,7 +228,7 @@ async fn rollout(
         Ok(json!({ "task": req.task, "seed": req.seed, "controller": req.controller, "frames": frames }))
     })
     .await
-    .map_err(|e| ApiError(StatusCode::INTERNAL_SERVER_ERROR, format!("rollout failed: {e}")))?
+    .map_err(internal)?
     .map(Json)
 }
 
@@ -237,13 +256,21 @@ fn list_checkpoints(dir: &Path, root: &Path, out: &mut Vec<Value>) {
 
 async fn checkpoints(State(state): State<Arc<AppState>>) -> ApiResult<Json<Value>> {
     let dir = models_dir(&state);
+    let runs = state.jobs.runs_dir().to_path_buf();
     let rows = tokio::task::spawn_blocking(move || {
         let mut rows = Vec::new();
         list_checkpoints(&dir, &dir, &mut rows);
+        let mut trained = Vec::new();
+        list_checkpoints(&runs, &runs, &mut trained);
+        for mut row in trained {
+            row["name"] = json!(format!("runs/{}", row["name"].as_str().unwrap_or_default()));
+            row["trained"] = json!(true);
+            rows.push(row);
+        }
         rows
     })
     .await
-    .map_err(|e| ApiError(StatusCode::INTERNAL_SERVER_ERROR, format!("listing failed: {e}")))?;
+    .map_err(internal)?;
     Ok(Json(Value::Array(rows)))
 }
 
@@ -261,8 +288,7 @@ pub fn resolve_inside(root: &Path, name: &str) -> Option<PathBuf> {
 }
 
 async fn checkpoint_bytes(State(state): State<Arc<AppState>>, UrlPath(name): UrlPath<String>) -> ApiResult<Response> {
-    let path = resolve_inside(&models_dir(&state), &name)
-        .ok_or_else(|| ApiError::not_found(format!("no checkpoint `{name}`")))?;
+    let path = state.jobs.checkpoint_path(&name).map_err(ApiError::not_found)?;
     let bytes = tokio::fs::read(&path).await.map_err(|_| ApiError::not_found(format!("no checkpoint `{name}`")))?;
     if bytes.len() > MAX_BYTES {
         return Err(ApiError::bad("checkpoint too large"));
@@ -270,13 +296,73 @@ async fn checkpoint_bytes(State(state): State<Arc<AppState>>, UrlPath(name): Url
     Ok(([(header::CONTENT_TYPE, "application/octet-stream")], bytes).into_response())
 }
 
-/// Serves `app` on `addr` until Ctrl-C, then shuts down gracefully.
+async fn presets(State(state): State<Arc<AppState>>) -> Json<Vec<String>> {
+    Json(state.jobs.presets())
+}
+
+async fn list_jobs(State(state): State<Arc<AppState>>) -> ApiResult<Json<Vec<JobInfo>>> {
+    let jobs = state.jobs.clone();
+    tokio::task::spawn_blocking(move || jobs.list()).await.map(Json).map_err(internal)
+}
+
+async fn start_job(
+    State(state): State<Arc<AppState>>,
+    body: Result<Json<JobSpec>, axum::extract::rejection::JsonRejection>,
+) -> ApiResult<(StatusCode, Json<JobInfo>)> {
+    let Json(spec) = body.map_err(|e| ApiError(e.status(), e.body_text()))?;
+    let jobs = state.jobs.clone();
+    let info = tokio::task::spawn_blocking(move || jobs.start(spec))
+        .await
+        .map_err(internal)?
+        .map_err(|e| ApiError(StatusCode::UNPROCESSABLE_ENTITY, format!("{e:#}")))?;
+    Ok((StatusCode::CREATED, Json(info)))
+}
+
+fn job_id(id: &str) -> ApiResult<&str> {
+    if valid_id(id) { Ok(id) } else { Err(ApiError::bad("a job id holds only letters, digits and dashes")) }
+}
+
+async fn get_job(State(state): State<Arc<AppState>>, UrlPath(id): UrlPath<String>) -> ApiResult<Json<JobInfo>> {
+    let id = job_id(&id)?;
+    state.jobs.get(id).map(Json).ok_or_else(|| ApiError::not_found(format!("no job `{id}`")))
+}
+
+async fn cancel_job(State(state): State<Arc<AppState>>, UrlPath(id): UrlPath<String>) -> ApiResult<Json<Value>> {
+    let id = job_id(&id)?;
+    let info = state.jobs.get(id).ok_or_else(|| ApiError::not_found(format!("no job `{id}`")))?;
+    if !state.jobs.cancel(id) {
+        return Err(ApiError(StatusCode::CONFLICT, format!("job `{id}` is not running ({:?})", info.status)));
+    }
+    Ok(Json(json!({"id": id, "cancelling": true})))
+}
+
+async fn job_metrics(
+    State(state): State<Arc<AppState>>,
+    UrlPath(id): UrlPath<String>,
+) -> ApiResult<Json<Vec<EpochMetrics>>> {
+    let id = job_id(&id)?.to_string();
+    let jobs = state.jobs.clone();
+    tokio::task::spawn_blocking(move || jobs.metrics(&id).ok_or_else(|| ApiError::not_found(format!("no job `{id}`"))))
+        .await
+        .map_err(internal)?
+        .map(Json)
+}
+
+/// Logs an internal failure once and answers without its details.
+fn internal(e: impl std::fmt::Display) -> ApiError {
+    eprintln!("internal error: {e}");
+    ApiError(StatusCode::INTERNAL_SERVER_ERROR, "internal error (see the server log)".into())
+}
+
+/// Serves `app` on `addr` until Ctrl-C, then stops running jobs (their runs stay resumable) and shuts down.
 pub async fn serve(addr: SocketAddr, state: AppState) -> anyhow::Result<()> {
     let listener = tokio::net::TcpListener::bind(addr).await?;
     eprintln!("tr2 workbench at http://{}", listener.local_addr()?);
+    let jobs = state.jobs.clone();
     axum::serve(listener, app(state))
-        .with_graceful_shutdown(async {
+        .with_graceful_shutdown(async move {
             let _ = tokio::signal::ctrl_c().await;
+            jobs.cancel_all();
         })
         .await?;
     Ok(())

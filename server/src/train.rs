@@ -13,6 +13,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
+use tr2_core::model::checkpoint::Checkpoint;
 use tr2_core::ppo::{EpochMetrics, Progress, TrainConfig, Trainer};
 
 /// Reads a config file and applies `key.path=value` overrides (values in TOML syntax, else strings).
@@ -106,8 +107,11 @@ pub struct TrainArgs {
     pub progress: bool,
 }
 
-/// Runs (or resumes) a training run until `ppo.epochs`, `max_epochs` more epochs, or Ctrl-C.
-pub fn train(args: &TrainArgs, out: &mut dyn Write, stop: Arc<AtomicBool>) -> Result<()> {
+/// Called after each committed epoch with its metrics and the new `latest` checkpoint.
+pub type OnEpoch<'a> = &'a mut dyn FnMut(&EpochMetrics, &Checkpoint);
+
+/// Runs (or resumes) a training run until `ppo.epochs`, `max_epochs` more epochs, or `stop` (Ctrl-C, a cancelled job).
+pub fn train(args: &TrainArgs, out: &mut dyn Write, stop: Arc<AtomicBool>, on_epoch: OnEpoch) -> Result<()> {
     let dir = &args.run_dir;
     let device = crate::bench::device();
     let (mut trainer, mut best) = if args.resume {
@@ -161,6 +165,7 @@ pub fn train(args: &TrainArgs, out: &mut dyn Write, stop: Arc<AtomicBool>) -> Re
         write_atomic(&dir.join("best.json"), &serde_json::to_vec(&best)?)?;
         write_atomic(&dir.join("optimizer.bin"), &trainer.optimizer_bytes().map_err(anyhow::Error::msg)?)?;
         write_atomic(&dir.join("progress.json"), &serde_json::to_vec(&trainer.progress())?)?;
+        on_epoch(&m, &ck);
         bar.set_position(m.epoch as u64);
         let msg = format!(
             "steps {} {:.0} sps return {:.1} success {:.1}%",
@@ -190,6 +195,12 @@ fn append(path: &Path, line: &str) -> Result<()> {
     let mut f = std::fs::OpenOptions::new().append(true).create(true).open(path)?;
     f.write_all(line.as_bytes())?;
     Ok(())
+}
+
+/// Reads a run's `metrics.jsonl` (committed epochs only).
+pub fn read_metrics(dir: &Path) -> Result<Vec<EpochMetrics>> {
+    let text = std::fs::read_to_string(dir.join("metrics.jsonl")).context("no metrics.jsonl")?;
+    text.lines().filter(|l| !l.trim().is_empty()).map(|l| Ok(serde_json::from_str(l)?)).collect()
 }
 
 /// Drops metric lines past the last committed epoch (a run killed mid-epoch may have written them).

@@ -15,6 +15,21 @@ use crate::traj_env::{TrajObs, TrajectoryEnv};
 pub trait Controller: Send {
     /// The action for the current step, in [-1, 1]^n.
     fn act(&mut self, env: &TrajectoryEnv, obs: &TrajObs) -> Vec<f32>;
+
+    /// What the last `act` attended to, if the controller is a transformer that was asked to record it.
+    fn attention(&self) -> Option<&Attention> {
+        None
+    }
+}
+
+/// The last token's attention at one step: `weights[layer][head][token]` over the
+/// `plan_tokens` plan tokens followed by the student frames.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Attention {
+    /// `[layers][heads][plan_tokens + k]` softmax weights (each row sums to 1).
+    pub weights: Vec<Vec<Vec<f32>>>,
+    /// How many of the leading tokens are plan tokens.
+    pub plan_tokens: usize,
 }
 
 /// Uniformly random actions: the bar any learner must clear.

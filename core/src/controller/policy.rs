@@ -3,7 +3,7 @@
 
 use burn::tensor::Device;
 
-use super::Controller;
+use super::{Attention, Controller};
 use crate::model::{ActorCritic, ModelConfig, PlanBatch, PolicyCache};
 use crate::ppo::{gather_inputs, step_input};
 use crate::traj_env::{TrajObs, TrajectoryEnv};
@@ -14,12 +14,20 @@ pub struct PolicyController {
     cfg: ModelConfig,
     device: Device,
     cache: Option<(u64, PolicyCache)>,
+    record_attention: bool,
+    attention: Option<Attention>,
 }
 
 impl PolicyController {
     /// Wraps inference weights (use `net.valid()` for a training network).
     pub fn new(net: ActorCritic, cfg: ModelConfig, device: &Device) -> Self {
-        Self { net, cfg, device: device.clone(), cache: None }
+        Self { net, cfg, device: device.clone(), cache: None, record_attention: false, attention: None }
+    }
+
+    /// Records the actor's attention at every step (GPT2 only), for [`Controller::attention`].
+    pub fn with_attention(mut self) -> Self {
+        self.record_attention = true;
+        self
     }
 }
 
@@ -32,7 +40,22 @@ impl Controller for PolicyController {
         }
         let (_, cache) = self.cache.as_ref().expect("cache was just built");
         let inp = gather_inputs(self.cfg.model, std::slice::from_ref(env), std::slice::from_ref(obs));
-        let out = self.net.forward(cache, &step_input(&self.cfg, inp, vec![0], &self.device), false);
+        let out = self.net.forward(cache, &step_input(&self.cfg, inp, vec![0], &self.device), self.record_attention);
+        if let Some(maps) = out.attention {
+            let weights = maps
+                .into_iter()
+                .map(|layer| {
+                    let [_, h, t] = layer.dims();
+                    let flat: Vec<f32> = layer.into_data().iter::<f32>().collect();
+                    flat.chunks(t).take(h).map(<[f32]>::to_vec).collect()
+                })
+                .collect();
+            self.attention = Some(Attention { weights, plan_tokens: env.plan().tokens.len() });
+        }
         out.mean.into_data().iter::<f32>().collect()
+    }
+
+    fn attention(&self) -> Option<&Attention> {
+        self.attention.as_ref()
     }
 }

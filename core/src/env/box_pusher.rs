@@ -5,7 +5,7 @@ use rand::RngExt;
 use rapier2d::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{BoxSpace, Env, EnvError, EnvSpec, StepInfo, StepResult, checked_action};
+use super::{BoxSpace, Env, EnvError, EnvSpec, Intervention, StepInfo, StepResult, checked_action};
 
 /// Physical constants and sampling ranges of Box Pusher (defaults follow the reference).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -79,6 +79,9 @@ pub struct BoxPusher {
 
 const WALL_THICKNESS: f32 = 0.5;
 
+/// The bodies a person may move in the workbench.
+pub const MOVABLE: &[&str] = &["agent", "box"];
+
 impl BoxPusher {
     /// Builds the env; call [`Env::reset`] before stepping.
     pub fn new(cfg: BoxPusherConfig) -> Self {
@@ -128,8 +131,29 @@ impl BoxPusher {
 
     /// Teleports the box (an intervention): it comes to rest at `xy`, clamped into the world.
     pub fn place_box(&mut self, xy: [f32; 2]) {
+        self.place(self.box_, xy);
+    }
+
+    /// Applies a person's intervention to the agent or the box.
+    pub fn intervene(&mut self, iv: &Intervention) -> Result<(), EnvError> {
+        iv.check()?;
+        let handle = match iv.body() {
+            "agent" => self.agent,
+            "box" => self.box_,
+            other => return Err(EnvError::UnknownBody { name: other.into(), known: MOVABLE.join(", ") }),
+        };
+        match iv {
+            Intervention::Place { xy, .. } => self.place(handle, *xy),
+            Intervention::Impulse { impulse, .. } => {
+                self.world.bodies[handle].apply_impulse(Vector::new(impulse[0], impulse[1]), true)
+            }
+        }
+        Ok(())
+    }
+
+    fn place(&mut self, handle: RigidBodyHandle, xy: [f32; 2]) {
         let bound = self.cfg.world_half - self.cfg.half_size;
-        let body = &mut self.world.bodies[self.box_];
+        let body = &mut self.world.bodies[handle];
         body.set_translation(Vector::new(xy[0].clamp(-bound, bound), xy[1].clamp(-bound, bound)), true);
         body.set_linvel(Vector::ZERO, true);
     }

@@ -99,6 +99,55 @@ pub enum EnvError {
     /// `step` was called after the episode ended, or before any `reset`.
     #[error("the episode is over (or was never reset): call reset first")]
     EpisodeOver,
+    /// An intervention named a body the env does not let people move.
+    #[error("unknown body `{name}`; movable bodies: {known}")]
+    UnknownBody {
+        /// The name asked for.
+        name: String,
+        /// The movable bodies, comma-separated.
+        known: String,
+    },
+    /// An intervention held NaN or an infinity.
+    #[error("intervention holds a non-finite value")]
+    NonFiniteIntervention,
+}
+
+/// A person's push on the world during an episode (a drag or a kick in the workbench).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum Intervention {
+    /// Moves a body to `xy` and stops it (clamped into the world).
+    Place {
+        /// The body's name, one of the task's movable bodies.
+        body: String,
+        /// The new centre.
+        xy: [f32; 2],
+    },
+    /// Adds an impulse (N·s) to a body.
+    Impulse {
+        /// The body's name.
+        body: String,
+        /// The impulse vector.
+        impulse: [f32; 2],
+    },
+}
+
+impl Intervention {
+    /// The body it acts on.
+    pub fn body(&self) -> &str {
+        match self {
+            Self::Place { body, .. } | Self::Impulse { body, .. } => body,
+        }
+    }
+
+    /// Refuses NaN and infinities.
+    pub fn check(&self) -> Result<(), EnvError> {
+        let v = match self {
+            Self::Place { xy, .. } => xy,
+            Self::Impulse { impulse, .. } => impulse,
+        };
+        if v.iter().all(|x| x.is_finite()) { Ok(()) } else { Err(EnvError::NonFiniteIntervention) }
+    }
 }
 
 /// A Gymnasium-shaped environment: `reset(seed)` then `step(action)` until

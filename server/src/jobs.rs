@@ -1,0 +1,412 @@
+//! Training and evaluation jobs run by the server: one blocking thread each,
+//! a run folder under `runs_dir`, events broadcast to websocket subscribers.
+//!
+//! A job's folder is an ordinary `tr2 train` run folder plus `job.json`, so a
+//! job's run can be resumed from the CLI, and the server lists it after a restart.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+
+use anyhow::{Context, Result, bail};
+use serde::{Deserialize, Serialize};
+use tokio::sync::broadcast;
+use tr2_core::controller::PolicyController;
+use tr2_core::model::checkpoint::Checkpoint;
+use tr2_core::player::Player;
+use tr2_core::ppo::EpochMetrics;
+use tr2_core::rollout::{self, EpisodeOptions};
+use tr2_core::traj_env::TrajConfig;
+
+use crate::train::{TrainArgs, load_config, write_atomic};
+
+/// Most `--set` overrides one job may carry.
+pub const MAX_OVERRIDES: usize = 32;
+/// Most episodes one eval job may run.
+pub const MAX_EVAL_EPISODES: usize = 1024;
+
+/// `POST /api/jobs` body.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum JobSpec {
+    /// PPO training from a config preset (`server/configs/<preset>.toml`) with `key=value` overrides.
+    Train {
+        /// The preset's name, e.g. `box-pusher-gpt2`.
+        preset: String,
+        /// Overrides in `--set` syntax, e.g. `ppo.lr=1e-4`.
+        #[serde(default)]
+        overrides: Vec<String>,
+        /// Training seed (the preset's when absent).
+        #[serde(default)]
+        seed: Option<u64>,
+    },
+    /// `tr2 eval` of a checkpoint (see `GET /api/checkpoints`) or of the oracle.
+    Eval {
+        /// Checkpoint name, or `oracle`.
+        checkpoint: String,
+        /// Task id.
+        task: String,
+        /// Episodes (seeds `seed..seed + episodes`).
+        episodes: usize,
+        /// First seed.
+        #[serde(default)]
+        seed: u64,
+    },
+}
+
+/// Where a job stands.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum JobStatus {
+    /// Running now.
+    Running,
+    /// Finished all its work.
+    Done,
+    /// Cancelled (or stopped by a server shutdown); a training run can be resumed.
+    Cancelled,
+    /// Ended with an error.
+    Failed,
+}
+
+/// A job as the API shows it (and as `job.json` stores it).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct JobInfo {
+    /// The job's id, also its run folder's name.
+    pub id: String,
+    /// What it runs.
+    pub spec: JobSpec,
+    /// Where it stands.
+    pub status: JobStatus,
+    /// Epochs committed (training).
+    pub epoch: usize,
+    /// The eval report (eval jobs, once done).
+    pub result: Option<serde_json::Value>,
+    /// The error of a failed job.
+    pub error: Option<String>,
+}
+
+/// What subscribers of a job receive.
+#[derive(Clone, Debug, Serialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum JobEvent {
+    /// A status change.
+    Status {
+        /// The job.
+        job: String,
+        /// Its new status and details.
+        info: JobInfo,
+    },
+    /// One committed training epoch.
+    Metrics {
+        /// The job.
+        job: String,
+        /// The epoch's metrics.
+        metrics: EpochMetrics,
+    },
+    /// A deterministic episode of the job's latest policy (agent and box positions per step).
+    Rollout {
+        /// The job.
+        job: String,
+        /// The epoch the policy comes from.
+        epoch: usize,
+        /// The plan followed (full resolution).
+        plan: Vec<Vec<f32>>,
+        /// The scene at the start.
+        scene: serde_json::Value,
+        /// Per step: the high-level state.
+        states: Vec<Vec<f32>>,
+        /// Whether it succeeded.
+        success: bool,
+    },
+}
+
+impl JobEvent {
+    /// The job the event belongs to.
+    pub fn job(&self) -> &str {
+        match self {
+            Self::Status { job, .. } | Self::Metrics { job, .. } | Self::Rollout { job, .. } => job,
+        }
+    }
+}
+
+struct Running {
+    info: JobInfo,
+    stop: Arc<AtomicBool>,
+}
+
+/// The server's jobs: those started in this process and those found on disk.
+pub struct Jobs {
+    runs_dir: PathBuf,
+    configs_dir: PathBuf,
+    models_dir: PathBuf,
+    jobs: Mutex<BTreeMap<String, Running>>,
+    events: broadcast::Sender<JobEvent>,
+    counter: std::sync::atomic::AtomicU64,
+}
+
+impl Jobs {
+    /// Jobs kept under `runs_dir`, presets from `configs_dir`, shipped checkpoints in `models_dir`.
+    pub fn new(runs_dir: PathBuf, configs_dir: PathBuf, models_dir: PathBuf) -> Self {
+        Self {
+            runs_dir,
+            configs_dir,
+            models_dir,
+            jobs: Mutex::new(BTreeMap::new()),
+            events: broadcast::channel(1024).0,
+            counter: Default::default(),
+        }
+    }
+
+    /// The folder of runs.
+    pub fn runs_dir(&self) -> &Path {
+        &self.runs_dir
+    }
+
+    /// A receiver of every job's events.
+    pub fn subscribe(&self) -> broadcast::Receiver<JobEvent> {
+        self.events.subscribe()
+    }
+
+    /// The preset names (config files) a training job may start from.
+    pub fn presets(&self) -> Vec<String> {
+        let mut out: Vec<String> = std::fs::read_dir(&self.configs_dir)
+            .into_iter()
+            .flatten()
+            .filter_map(|e| e.ok()?.file_name().to_str()?.strip_suffix(".toml").map(str::to_string))
+            .collect();
+        out.sort();
+        out
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, BTreeMap<String, Running>> {
+        // A panicking job thread cannot leave the map half-written: entries are replaced whole.
+        self.jobs.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// Every job: this process's, then those in `runs_dir` (newest id last).
+    pub fn list(&self) -> Vec<JobInfo> {
+        let mut all: BTreeMap<String, JobInfo> = BTreeMap::new();
+        for entry in std::fs::read_dir(&self.runs_dir).into_iter().flatten().flatten() {
+            if let Some(info) = read_job(&entry.path()) {
+                all.insert(info.id.clone(), info);
+            }
+        }
+        for (id, r) in self.lock().iter() {
+            all.insert(id.clone(), r.info.clone());
+        }
+        all.into_values().collect()
+    }
+
+    /// One job by id.
+    pub fn get(&self, id: &str) -> Option<JobInfo> {
+        if let Some(r) = self.lock().get(id) {
+            return Some(r.info.clone());
+        }
+        valid_id(id).then(|| read_job(&self.runs_dir.join(id))).flatten()
+    }
+
+    /// A job's committed metrics.
+    pub fn metrics(&self, id: &str) -> Option<Vec<EpochMetrics>> {
+        self.get(id)?;
+        Some(crate::train::read_metrics(&self.runs_dir.join(id)).unwrap_or_default())
+    }
+
+    /// Asks a running job to stop after its current epoch; false if it is not running.
+    pub fn cancel(&self, id: &str) -> bool {
+        match self.lock().get(id) {
+            Some(r) if r.info.status == JobStatus::Running => {
+                r.stop.store(true, Ordering::SeqCst);
+                true
+            }
+            _ => false,
+        }
+    }
+
+    /// Stops every running job (server shutdown); their runs stay resumable.
+    pub fn cancel_all(&self) {
+        for r in self.lock().values() {
+            r.stop.store(true, Ordering::SeqCst);
+        }
+    }
+
+    /// Checks `spec` and starts it on its own thread; returns the new job.
+    pub fn start(self: &Arc<Self>, spec: JobSpec) -> Result<JobInfo> {
+        let name = match &spec {
+            JobSpec::Train { preset, overrides, seed } => {
+                if overrides.len() > MAX_OVERRIDES {
+                    bail!("at most {MAX_OVERRIDES} overrides");
+                }
+                let path = self.preset_path(preset)?;
+                load_config(&path, overrides, *seed)?;
+                preset.clone()
+            }
+            JobSpec::Eval { checkpoint, task, episodes, .. } => {
+                tr2_core::task::make(task)?;
+                if *episodes == 0 || *episodes > MAX_EVAL_EPISODES {
+                    bail!("episodes must be in 1..={MAX_EVAL_EPISODES}");
+                }
+                if checkpoint != "oracle" {
+                    self.checkpoint_path(checkpoint)?;
+                }
+                format!("eval-{task}")
+            }
+        };
+        let stamp = web_time::SystemTime::now().duration_since(web_time::UNIX_EPOCH).map_or(0, |d| d.as_secs());
+        let n = self.counter.fetch_add(1, Ordering::SeqCst);
+        let id = format!("{name}-{stamp}-{n}");
+        let dir = self.runs_dir.join(&id);
+        std::fs::create_dir_all(&self.runs_dir).with_context(|| format!("creating {}", self.runs_dir.display()))?;
+        let info = JobInfo { id: id.clone(), spec, status: JobStatus::Running, epoch: 0, result: None, error: None };
+        let stop = Arc::new(AtomicBool::new(false));
+        self.lock().insert(id.clone(), Running { info: info.clone(), stop: stop.clone() });
+        std::fs::create_dir_all(&dir)?;
+        self.publish_status(&info, &dir);
+        let jobs = self.clone();
+        let job = info.clone();
+        std::thread::Builder::new().name(format!("job {id}")).spawn(move || jobs.run(job, dir, stop))?;
+        Ok(info)
+    }
+
+    fn run(self: Arc<Self>, mut info: JobInfo, dir: PathBuf, stop: Arc<AtomicBool>) {
+        let outcome = match info.spec.clone() {
+            JobSpec::Train { preset, overrides, seed } => self.train(&info.id, &preset, overrides, seed, &dir, &stop),
+            JobSpec::Eval { checkpoint, task, episodes, seed } => {
+                self.eval(&checkpoint, &task, episodes, seed).map(|r| {
+                    info.result = Some(r);
+                })
+            }
+        };
+        info.epoch = crate::train::read_metrics(&dir).map_or(0, |m| m.len());
+        match outcome {
+            Ok(()) if stop.load(Ordering::SeqCst) => info.status = JobStatus::Cancelled,
+            Ok(()) => info.status = JobStatus::Done,
+            Err(e) => {
+                eprintln!("job {} failed: {e:#}", info.id);
+                info.status = JobStatus::Failed;
+                info.error = Some(format!("{e:#}"));
+            }
+        }
+        if let Some(r) = self.lock().get_mut(&info.id) {
+            r.info = info.clone();
+        }
+        self.publish_status(&info, &dir);
+    }
+
+    fn publish_status(&self, info: &JobInfo, dir: &Path) {
+        if dir.is_dir()
+            && let Ok(bytes) = serde_json::to_vec_pretty(info)
+            && let Err(e) = write_atomic(&dir.join("job.json"), &bytes)
+        {
+            eprintln!("job {}: {e:#}", info.id);
+        }
+        // Nobody listening is fine.
+        let _ = self.events.send(JobEvent::Status { job: info.id.clone(), info: info.clone() });
+    }
+
+    fn train(
+        &self,
+        id: &str,
+        preset: &str,
+        overrides: Vec<String>,
+        seed: Option<u64>,
+        dir: &Path,
+        stop: &Arc<AtomicBool>,
+    ) -> Result<()> {
+        let args = TrainArgs {
+            config: Some(self.preset_path(preset)?),
+            run_dir: dir.to_path_buf(),
+            seed,
+            overrides,
+            resume: false,
+            max_epochs: None,
+            progress: false,
+        };
+        let mut sink = std::io::sink();
+        crate::train::train(&args, &mut sink, stop.clone(), &mut |m, ck| {
+            if let Some(r) = self.lock().get_mut(id) {
+                r.info.epoch = m.epoch;
+            }
+            let _ = self.events.send(JobEvent::Metrics { job: id.into(), metrics: m.clone() });
+            if let Some(ev) = live_rollout(id, m.epoch, ck) {
+                let _ = self.events.send(ev);
+            }
+        })
+    }
+
+    fn eval(&self, checkpoint: &str, task: &str, episodes: usize, seed: u64) -> Result<serde_json::Value> {
+        let opts = EpisodeOptions::default();
+        let report = if checkpoint == "oracle" {
+            let make = |env: &tr2_core::traj_env::TrajectoryEnv| env.task().oracle();
+            rollout::evaluate(
+                task,
+                &TrajConfig { early_success: true, ..TrajConfig::default() },
+                episodes,
+                seed,
+                &opts,
+                &make,
+            )?
+            .0
+        } else {
+            let device = crate::bench::device();
+            let ck = Checkpoint::load(&self.checkpoint_path(checkpoint)?, &device)?;
+            let m = ck.header.model.clone();
+            let traj = TrajConfig { k: m.k, prev_action: m.prev_action, early_success: true };
+            let make = |_: &tr2_core::traj_env::TrajectoryEnv| -> Box<dyn tr2_core::controller::Controller> {
+                Box::new(PolicyController::new(ck.net.clone(), m.clone(), &device))
+            };
+            rollout::evaluate(task, &traj, episodes, seed, &opts, &make)?.0
+        };
+        Ok(serde_json::to_value(report)?)
+    }
+
+    fn preset_path(&self, preset: &str) -> Result<PathBuf> {
+        let known = self.presets();
+        if !known.iter().any(|p| p == preset) {
+            bail!("unknown preset `{preset}`; presets: {}", known.join(", "));
+        }
+        Ok(self.configs_dir.join(format!("{preset}.toml")))
+    }
+
+    /// Resolves a checkpoint name: `runs/<job>/<file>.safetensors` in the runs folder, else a shipped one.
+    pub fn checkpoint_path(&self, name: &str) -> Result<PathBuf> {
+        let found = match name.strip_prefix("runs/") {
+            Some(rest) => crate::http::resolve_inside(&self.runs_dir, rest),
+            None => crate::http::resolve_inside(&self.models_dir, name),
+        };
+        found.with_context(|| format!("no checkpoint `{name}`"))
+    }
+}
+
+/// A job id is what `start` makes: letters, digits and dashes.
+pub fn valid_id(id: &str) -> bool {
+    !id.is_empty() && id.len() <= 128 && id.chars().all(|c| c.is_ascii_alphanumeric() || c == '-')
+}
+
+fn read_job(dir: &Path) -> Option<JobInfo> {
+    let mut info: JobInfo = serde_json::from_slice(&std::fs::read(dir.join("job.json")).ok()?).ok()?;
+    // A job that was running when its server stopped is resumable, not running.
+    if info.status == JobStatus::Running {
+        info.status = JobStatus::Cancelled;
+    }
+    info.epoch = crate::train::read_metrics(dir).map_or(info.epoch, |m| m.len());
+    Some(info)
+}
+
+/// One deterministic episode of the epoch's policy on a fixed seed, for the live view.
+fn live_rollout(id: &str, epoch: usize, ck: &Checkpoint) -> Option<JobEvent> {
+    let m = ck.header.model.clone();
+    let device = crate::bench::device();
+    let traj = TrajConfig { k: m.k, prev_action: m.prev_action, early_success: true };
+    let mut player = Player::new(&ck.header.task, 0, traj).ok()?;
+    player.set_controller(Box::new(PolicyController::new(ck.net.clone(), m, &device)));
+    let first = player.frame();
+    let mut states = vec![player.env().task().high_level_state()];
+    let mut success = false;
+    while !player.env().is_over() {
+        let f = player.step(1).ok()?;
+        success = f.last().is_some_and(|f| f.success);
+        states.push(player.env().task().high_level_state());
+    }
+    Some(JobEvent::Rollout { job: id.into(), epoch, plan: first.plan, scene: first.scene, states, success })
+}

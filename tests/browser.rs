@@ -1,0 +1,98 @@
+//! Headless Chromium against the real workbench: the wasm player is built as
+//! `tr2 serve` builds it, the server runs on a loopback port, and
+//! `tests/e2e/workbench.mjs` (playwright-core) drives the page. Under `CI=true`
+//! a missing browser or node fails the test instead of skipping it.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use tr2_core::burn::tensor::Device;
+use tr2_core::controller::PolicyController;
+use tr2_core::model::checkpoint::Checkpoint;
+use tr2_core::rollout::{EpisodeOptions, EpisodeReport, run_episode};
+use tr2_core::task;
+use tr2_core::traj_env::{TrajConfig, TrajectoryEnv};
+use tr2_server::http::{AppState, app};
+use tr2_server::webbuild;
+
+const POLICY: &str = "box-pusher-gpt2/best_return.safetensors";
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn have(cmd: &str, arg: &str) -> bool {
+    Command::new(cmd).arg(arg).output().is_ok_and(|o| o.status.success())
+}
+
+/// The native episode of the shipped checkpoint on `seed` (the same mean-action rollout the browser runs).
+fn policy_episode(seed: u64) -> EpisodeReport {
+    let device = Device::flex();
+    let ck = Checkpoint::load(&root().join("static/models").join(POLICY), &device).unwrap();
+    let m = ck.header.model.clone();
+    let traj = TrajConfig { k: m.k, prev_action: m.prev_action, early_success: true };
+    let mut env = TrajectoryEnv::new(task::make("box-pusher").unwrap(), traj);
+    let mut policy = PolicyController::new(ck.net, m, &device);
+    run_episode(&mut env, &mut policy, seed, &EpisodeOptions::default()).unwrap()
+}
+
+#[test]
+fn the_workbench_works_in_headless_chromium() {
+    let ci = std::env::var("CI").is_ok_and(|v| v == "true");
+    let chromium = std::env::var("CHROMIUM").unwrap_or_else(|_| "/usr/bin/chromium".into());
+    if !(have(&chromium, "--version") && have("node", "--version") && have("npm", "--version")) {
+        assert!(!ci, "CI=true but {chromium}, node or npm is missing (.ci/run installs them)");
+        eprintln!("skipping: needs {chromium}, node and npm");
+        return;
+    }
+    let e2e = root().join("tests/e2e");
+    if !e2e.join("node_modules/playwright-core").is_dir() {
+        let ok = Command::new("npm").args(["ci", "--no-audit", "--no-fund"]).current_dir(&e2e).status().unwrap();
+        assert!(ok.success(), "npm ci in tests/e2e failed");
+    }
+    let pkg = webbuild::pkg_dir(&root());
+    webbuild::build(&root(), &pkg).expect("building the wasm player");
+
+    // Native references: the oracle's digest, a seed the checkpoint solves, and one it runs to the time limit.
+    let mut env = TrajectoryEnv::new(task::make("box-pusher").unwrap(), TrajConfig::default());
+    let mut oracle = env.task().oracle();
+    let oracle_seed = 7;
+    let oracle = run_episode(&mut env, oracle.as_mut(), oracle_seed, &EpisodeOptions::default()).unwrap();
+    let episodes: Vec<EpisodeReport> = (0..128).map(policy_episode).collect();
+    let solved = episodes.iter().find(|r| r.success).expect("the shipped checkpoint solves no seed in 0..128");
+    let long = episodes.iter().find(|r| !r.success).expect("a full-length episode for timing");
+
+    let runs = std::env::temp_dir().join(format!("tr2-browser-runs-{}", std::process::id()));
+    let state = AppState::new(root().join("static"), runs.clone(), Some(pkg));
+    let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap();
+    let listener = rt.block_on(tokio::net::TcpListener::bind("127.0.0.1:0")).unwrap();
+    let addr = listener.local_addr().unwrap();
+    std::thread::spawn(move || rt.block_on(async { axum::serve(listener, app(state)).await.unwrap() }));
+
+    let shots = webbuild::target_dir(&root()).join("e2e-screenshots");
+    std::fs::create_dir_all(&shots).unwrap();
+    let out = Command::new("node")
+        .arg("workbench.mjs")
+        .current_dir(&e2e)
+        .env("TR2_URL", format!("http://{addr}"))
+        .env("CHROMIUM", &chromium)
+        .env("SHOTS", &shots)
+        .env("ORACLE_SEED", oracle_seed.to_string())
+        .env("ORACLE_DIGEST", &oracle.digest)
+        .env("POLICY", POLICY)
+        .env("POLICY_SEED", solved.seed.to_string())
+        .env("POLICY_DIGEST", &solved.digest)
+        .env("BENCH_SEED", long.seed.to_string())
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let _ = std::fs::remove_dir_all(&runs);
+    assert!(out.status.success(), "workbench.mjs failed\n{stdout}\n{stderr}");
+    let line = stdout.lines().find_map(|l| l.strip_prefix("RESULT ")).expect("a RESULT line");
+    let result: serde_json::Value = serde_json::from_str(line).unwrap();
+    // The benchmark part: printed for the record, never asserted.
+    eprintln!("browser measurements ({}): {result:#}", shots.display());
+    assert_eq!(result["oracle_digest_browser"], oracle.digest.as_str());
+    assert!(result["chart_points"].as_u64() >= Some(2));
+}
