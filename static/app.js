@@ -107,8 +107,9 @@ function stepOnce() {
   const p = st.player;
   if (!p) return false;
   const t0 = performance.now();
-  const frames = JSON.parse(p.step(1));
+  const text = p.step(1);
   const ms = performance.now() - t0;
+  const frames = JSON.parse(text);
   // The first step after a plan change also fills the prefix cache; it is reported apart.
   const planChanged = st.frames.length === 1 || frames[0]?.plans !== current()?.frame.plans;
   (planChanged ? st.prefillMs : st.stepMs).push(ms);

@@ -119,6 +119,16 @@ assert.ok(scrubbed.step < s.step, "scrubbing shows an earlier frame");
 await page.screenshot({ path: `${env.SHOTS}/06-scrubbed.png` });
 assert.ok(s.success, `the checkpoint solves seed ${env.POLICY_SEED} natively, so it must in the browser too`);
 result.policy_digest_equal = s.digest === env.POLICY_DIGEST;
+// Export the episode, load the file back, and replay it to its last frame.
+const [download] = await Promise.all([page.waitForEvent("download"), page.click("#export")]);
+const file = await download.path();
+await page.setInputFiles("#load", file);
+await waitFor(() => window.tr2.state().frames > 1 && window.tr2.state().step === 0);
+const loaded = await state();
+assert.equal(loaded.frames, s.frames, "the loaded episode has every recorded frame");
+await page.click("#play");
+await waitFor((n) => window.tr2.state().step === n, s.step);
+result.replayed_frames = loaded.frames;
 
 // 6. Benchmark (printed, not asserted): a full-length policy episode at 1× for step and frame times.
 await page.goto(`${env.TR2_URL}/?task=box-pusher&seed=${env.BENCH_SEED}&controller=${encodeURIComponent(env.POLICY)}`);

@@ -685,6 +685,51 @@ mod tests {
         assert!(after > 45.0 && after > before + 15.0, "return before {before:.1}, after {after:.1}");
     }
 
+    /// The update must see exactly what the rollout saw: before any step, every sample's
+    /// log-prob recomputed through the shared-prefix training path equals the stored one.
+    #[test]
+    fn the_update_recomputes_the_rollout_log_probs() {
+        let device = Device::flex();
+        let ppo = PpoConfig { n_envs: 4, steps_per_epoch: 1200, minibatch: 300, ..Default::default() };
+        let cfg = TrainConfig { task: "box-pusher".into(), seed: 5, model: ModelConfig::box_pusher(Arch::Gpt2), ppo };
+        let mut trainer = Trainer::new(cfg.clone(), &device).unwrap();
+        let (buf, plans, _) = trainer.collect().unwrap();
+        let m = &cfg.model;
+        let fd = m.k * m.frame_dim();
+        let idx: Vec<usize> = (0..buf.logp.len()).step_by(7).collect();
+        let mut local: Vec<usize> = Vec::new();
+        let plan_of: Vec<usize> = idx
+            .iter()
+            .map(|&s| match local.iter().position(|&u| u == buf.plan_id[s]) {
+                Some(p) => p,
+                None => {
+                    local.push(buf.plan_id[s]);
+                    local.len() - 1
+                }
+            })
+            .collect();
+        assert!(local.len() > 4, "the epoch spans several plans per env");
+        let inp = Inputs {
+            frames: idx.iter().flat_map(|&s| buf.frames[s * fd..(s + 1) * fd].iter().copied()).collect(),
+            mask: idx.iter().flat_map(|&s| buf.mask[s * m.k..(s + 1) * m.k].iter().copied()).collect(),
+            flat: Vec::new(),
+        };
+        let refs: Vec<&[Vec<f32>]> = local.iter().map(|&u| plans[u].as_slice()).collect();
+        let net = &trainer.net;
+        let input = step_input(m, inp, plan_of, &trainer.device);
+        let actions = tensor2(
+            idx.iter().flat_map(|&s| buf.actions[s * m.act_dim..(s + 1) * m.act_dim].iter().copied()).collect(),
+            idx.len(),
+            m.act_dim,
+            &trainer.device,
+        );
+        let logp =
+            host(net.log_prob(net.actor_mean(&PlanBatch::new(&refs, 0, &trainer.device), &input), actions).inner());
+        for (j, &s) in idx.iter().enumerate() {
+            assert!((logp[j] - buf.logp[s]).abs() < 1e-4, "sample {s}: {} vs {}", logp[j], buf.logp[s]);
+        }
+    }
+
     #[test]
     fn configs_are_validated_once_with_clear_messages() {
         let good = TrainConfig {
