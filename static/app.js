@@ -82,7 +82,10 @@ async function newEpisode() {
   st.playing = false; st.view = null; st.replay = null; st.stepMs = []; st.prefillMs = []; st.frameMs = [];
   $("play").textContent = "Play";
   try {
-    if (st.player) st.player.free();
+    // Nothing may touch the old player once it is freed.
+    const old = st.player;
+    st.player = null;
+    old?.free();
     const player = new Player($("task").value, BigInt(Math.max(0, Number($("seed").value) | 0)));
     const controller = $("controller").value;
     if (controller !== "oracle") player.load_checkpoint(await checkpointBytes(controller));
@@ -147,10 +150,25 @@ function setPlaying(on) {
 // ---------- drawing ----------
 
 function scene() { return current()?.frame.scene; }
-function half() { return scene()?.world_half ?? 1.0; }
-function toPx([x, y], c = world) { const h = half(); return [(x + h) / (2 * h) * c.width, (h - y) / (2 * h) * c.height]; }
-function toWorld(px, py) { const h = half(); return [px / world.width * 2 * h - h, h - py / world.height * 2 * h]; }
-function scale(len, c = world) { return len / (2 * half()) * c.width; }
+
+// The square of the world a canvas shows: Box Pusher's whole table, or the maze's bounding box.
+function viewOf(s) {
+  if (!s) return { cx: 0, cy: 0, half: 1 };
+  if (s.kind !== "couch") return { cx: 0, cy: 0, half: s.world_half };
+  let [x0, y0, x1, y1] = [Infinity, Infinity, -Infinity, -Infinity];
+  for (const [a, b, c, d] of s.walls) { x0 = Math.min(x0, a); y0 = Math.min(y0, b); x1 = Math.max(x1, c); y1 = Math.max(y1, d); }
+  return { cx: (x0 + x1) / 2, cy: (y0 + y1) / 2, half: Math.max(x1 - x0, y1 - y0) / 2 + 2 * s.unit };
+}
+function view(c = world) { return c === world ? viewOf(scene()) : viewOf(st.live?.scene); }
+function toPx([x, y], c = world) {
+  const v = view(c);
+  return [(x - v.cx + v.half) / (2 * v.half) * c.width, (v.half - (y - v.cy)) / (2 * v.half) * c.height];
+}
+function toWorld(px, py) {
+  const v = view();
+  return [px / world.width * 2 * v.half - v.half + v.cx, v.half - py / world.height * 2 * v.half + v.cy];
+}
+function scale(len, c = world) { return len / (2 * view(c).half) * c.width; }
 
 function square(g, c, xy, size, fill) {
   const [px, py] = toPx(xy, c); const s = scale(size, c);
@@ -166,20 +184,47 @@ function polyline(g, c, points, color, width, dash = []) {
 
 function drawScene(g, c, s) {
   g.clearRect(0, 0, c.width, c.height);
-  g.strokeStyle = "#9aa3b5"; g.lineWidth = 4; g.strokeRect(2, 2, c.width - 4, c.height - 4);
-  const size = 2 * s.half_size;
+  if (s.kind === "couch") {
+    g.fillStyle = "#3c4458";
+    for (const [x0, y0, x1, y1] of s.walls) {
+      const [a, b] = toPx([x0, y1], c); const [e, f] = toPx([x1, y0], c);
+      g.fillRect(a, b, e - a + 0.5, f - b + 0.5);
+    }
+    g.fillStyle = "rgba(47, 111, 223, 0.08)";
+    for (const ch of s.chambers) {
+      const [x, y] = toPx(ch, c); const w = scale(3 * s.unit, c);
+      g.fillRect(x - w / 2, y - w / 2, w, w);
+    }
+  } else {
+    g.strokeStyle = "#9aa3b5"; g.lineWidth = 4; g.strokeRect(2, 2, c.width - 4, c.height - 4);
+  }
   g.fillStyle = "rgba(31, 157, 85, 0.18)";
   const [gx, gy] = toPx(s.goal, c);
   g.beginPath(); g.arc(gx, gy, scale(s.success_radius, c), 0, 2 * Math.PI); g.fill();
   g.strokeStyle = "#1f9d55"; g.lineWidth = 1.5; g.stroke();
-  for (const o of s.obstacles) square(g, c, o, size, "#c0392b");
+  for (const o of s.obstacles || []) square(g, c, o, 2 * s.half_size, "#c0392b");
 }
 
 function drawBodies(g, c, s) {
+  if (s.kind === "couch") {
+    const k = s.couch; const t = k.thickness;
+    const [x, y] = toPx(k.centre, c);
+    g.save(); g.translate(x, y); g.rotate(-k.heading);
+    const px = (v) => scale(v, c);
+    g.fillStyle = "#2f6fdf";
+    // Local x points along the legs, local y along the bar; the canvas y axis points down.
+    g.fillRect(px(-t), px(-k.bar * t), px(2 * t), px(2 * k.bar * t));
+    for (const side of [-1, 1]) g.fillRect(px(t), px(side * t * (k.bar - 1) - t), px(2 * t), px(2 * t));
+    g.restore();
+    return;
+  }
   const size = 2 * s.half_size;
   square(g, c, s.box, size, "#27ae60");
   square(g, c, s.agent, size, "#2f6fdf");
 }
+
+// Where each plan state puts the thing the plan moves: the box (Box Pusher) or the agent.
+function objectOf(p) { return p.length >= 4 ? [p[2], p[3]] : [p[0], p[1]]; }
 
 function attentionVector(att) {
   if (!att) return null;
@@ -205,24 +250,24 @@ function render() {
   const f = cur.frame;
   drawScene(ctx, world, f.scene);
   const agentPath = f.plan.map((p) => [p[0], p[1]]);
-  const boxPath = f.plan.map((p) => [p[2], p[3]]);
   polyline(ctx, world, agentPath, "rgba(47, 111, 223, 0.55)", 2);
-  polyline(ctx, world, boxPath, "rgba(230, 126, 34, 0.8)", 2);
+  if (f.plan[0]?.length >= 4) polyline(ctx, world, f.plan.map(objectOf), "rgba(230, 126, 34, 0.8)", 2);
   const m = f.plan[f.farthest];
   if (m) {
-    for (const [xy, color] of [[[m[0], m[1]], "#2f6fdf"], [[m[2], m[3]], "#e67e22"]]) {
+    const rings = m.length >= 4 ? [[[m[0], m[1]], "#2f6fdf"], [objectOf(m), "#e67e22"]] : [[objectOf(m), "#e67e22"]];
+    for (const [xy, color] of rings) {
       const [x, y] = toPx(xy); ctx.strokeStyle = color; ctx.lineWidth = 2.5;
       ctx.beginPath(); ctx.arc(x, y, 9, 0, 2 * Math.PI); ctx.stroke();
     }
   }
   const att = attentionVector(cur.attention);
   f.tokens.forEach((t, i) => {
-    const [x, y] = toPx([t[2], t[3]]);
+    const [x, y] = toPx(objectOf(t));
     ctx.fillStyle = att ? heat(att[i] ?? 0) : "rgba(230, 126, 34, 0.9)";
     ctx.beginPath(); ctx.arc(x, y, att ? 3 + 5 * (att[i] ?? 0) : 3, 0, 2 * Math.PI); ctx.fill();
   });
   for (const s of st.strokes) polyline(ctx, world, s, "#8e44ad", 3);
-  if (st.preview) polyline(ctx, world, st.preview.map((p) => [p[2], p[3]]), "#8e44ad", 2, [6, 5]);
+  if (st.preview) polyline(ctx, world, st.preview.map(objectOf), "#8e44ad", 2, [6, 5]);
   drawBodies(ctx, world, f.scene);
   if (f.success) {
     ctx.fillStyle = "#1f9d55"; ctx.font = "bold 18px system-ui"; ctx.fillText("success", 12, 26);
@@ -293,8 +338,8 @@ function updatePreview() {
   const pts = sketchPoints();
   st.preview = null;
   if (pts.length >= 2) {
-    try { st.preview = JSON.parse(dream($("task").value, BigInt(Number($("seed").value) | 0), JSON.stringify(pts))); }
-    catch (e) { showError(String(e.message || e)); }
+    try { st.preview = JSON.parse(dream($("task").value, BigInt(Number($("seed").value) | 0), JSON.stringify(pts))); showError(""); }
+    catch (e) { showError(`sketch refused: ${e.message || e}`); }
   }
   $("sketch-undo").disabled = st.strokes.length === 0;
   $("sketch-clear").disabled = st.strokes.length === 0;
@@ -310,6 +355,11 @@ world.addEventListener("mousedown", (e) => {
   }
   const s = scene();
   if (!s || !st.player || st.replay) return;
+  if (s.kind === "couch") {
+    const grab = s.couch.bar * s.couch.thickness;
+    st.drag = Math.hypot(s.couch.centre[0] - xy[0], s.couch.centre[1] - xy[1]) < grab ? "couch" : null;
+    return;
+  }
   const near = (p) => Math.hypot(p[0] - xy[0], p[1] - xy[1]) < 2 * s.half_size;
   st.drag = near(s.box) ? "box" : near(s.agent) ? "agent" : null;
 });
@@ -318,7 +368,7 @@ window.addEventListener("mousemove", (e) => {
   if (st.sketchMode && st.drawing) {
     const stroke = st.strokes[st.strokes.length - 1];
     const xy = eventXY(e); const last = stroke[stroke.length - 1];
-    if (Math.hypot(xy[0] - last[0], xy[1] - last[1]) > 0.02) { stroke.push(xy); updatePreview(); render(); }
+    if (Math.hypot(xy[0] - last[0], xy[1] - last[1]) > 0.01 * view().half) { stroke.push(xy); updatePreview(); render(); }
   } else if (st.drag) {
     try {
       const frame = JSON.parse(st.player.intervene(JSON.stringify({ kind: "place", body: st.drag, xy: eventXY(e) })));
@@ -511,8 +561,12 @@ function drawLive() {
   const i = Math.min(ev.t, ev.states.length - 1);
   const s = { ...ev.scene, agent: ev.states[i].slice(0, 2), box: ev.states[i].slice(2, 4) };
   drawScene(g, c, s);
-  polyline(g, c, ev.plan.map((p) => [p[2], p[3]]), "rgba(230, 126, 34, 0.8)", 1.5);
-  drawBodies(g, c, s);
+  polyline(g, c, ev.plan.map(objectOf), "rgba(230, 126, 34, 0.8)", 1.5);
+  if (s.kind === "couch") {
+    const [x, y] = toPx(s.agent, c); g.fillStyle = "#2f6fdf"; g.beginPath(); g.arc(x, y, 4, 0, 2 * Math.PI); g.fill();
+  } else {
+    drawBodies(g, c, s);
+  }
   g.fillStyle = "#1d2330"; g.font = "12px system-ui";
   g.fillText(`epoch ${ev.epoch} · step ${i} · ${ev.success ? "success" : "no success"}`, 8, c.height - 8);
   if (ev.t < ev.states.length - 1) { ev.t += 2; requestAnimationFrame(drawLive); }

@@ -27,11 +27,23 @@ pub struct EpisodeOptions {
     pub max_plans: usize,
     /// Episode length; `None` keeps the task's.
     pub max_steps: Option<usize>,
+    /// Plan stride override (the granularity ablation); `None` keeps the task's.
+    pub stride: Option<usize>,
+    /// Plan resampling ε override; `None` keeps the task's.
+    pub epsilon: Option<f32>,
 }
 
 impl Default for EpisodeOptions {
     fn default() -> Self {
-        Self { stop_on_success: true, replan: false, replan_after: 100, max_plans: 1, max_steps: None }
+        Self {
+            stop_on_success: true,
+            replan: false,
+            replan_after: 100,
+            max_plans: 1,
+            max_steps: None,
+            stride: None,
+            epsilon: None,
+        }
     }
 }
 
@@ -108,6 +120,10 @@ pub fn run_episode(
 ) -> Result<EpisodeReport, RolloutError> {
     let max_steps = opts.max_steps.unwrap_or(env.task().info().max_steps);
     env.task_mut().set_max_steps(max_steps);
+    let mut plan_cfg = env.task().info().plan.clone();
+    plan_cfg.stride = opts.stride.unwrap_or(plan_cfg.stride);
+    plan_cfg.epsilon = opts.epsilon.unwrap_or(plan_cfg.epsilon);
+    env.set_plan_config(plan_cfg);
     let mut obs = env.reset(seed)?;
     let mut digest = EpisodeDigest::new(&obs.obs);
     let (mut ret, mut steps, mut since_plan) = (0.0f32, 0usize, 0usize);

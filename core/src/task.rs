@@ -3,7 +3,8 @@
 
 use serde::Serialize;
 
-use crate::controller::{BoxPusherOracle, Controller};
+use crate::controller::{BoxPusherOracle, Controller, CouchOracle};
+use crate::env::couch::{self, CouchConfig, CouchMoving};
 use crate::env::{BoxPusher, BoxPusherConfig, Env, EnvError, EnvSpec, Intervention, StepResult, TimeLimit};
 use crate::plan::{self, PlanConfig, PlanError, StateLayout, box_pusher::AxisOrder};
 use crate::reward::RewardConfig;
@@ -53,6 +54,11 @@ pub trait TaskEnv: Env {
     fn observe(&self) -> Vec<f32>;
     /// Applies a person's drag or kick to one of the task's movable bodies.
     fn intervene(&mut self, iv: &Intervention) -> Result<(), EnvError>;
+    /// Fills observation features that depend on the plan and the matcher (Couch's local path
+    /// direction); most tasks have none.
+    fn plan_features(&self, _obs: &mut [f32], _plan: &[Vec<f32>], _closest: usize) {}
+    /// The concrete task, for controllers written for it (oracles).
+    fn as_any(&self) -> &dyn std::any::Any;
 }
 
 /// Why a task could not be built.
@@ -70,16 +76,40 @@ pub enum TaskError {
 
 /// The ids of all registered tasks.
 pub fn task_ids() -> Vec<&'static str> {
-    vec!["box-pusher", "box-pusher-obstacles"]
+    vec![
+        "box-pusher",
+        "box-pusher-obstacles",
+        "couch-short-3",
+        "couch-long-3",
+        "couch-long-4",
+        "couch-long-5",
+        "couch-long-6",
+    ]
 }
 
 /// Builds the task named `id`.
 pub fn make(id: &str) -> Result<Box<dyn TaskEnv>, TaskError> {
+    if let Some((long, n)) = parse_couch(id) {
+        return Ok(Box::new(CouchTask::new(n, long)));
+    }
     match id {
         "box-pusher" => Ok(Box::new(BoxPusherTask::new(false))),
         "box-pusher-obstacles" => Ok(Box::new(BoxPusherTask::new(true))),
         _ => Err(TaskError::Unknown { id: id.to_string(), known: task_ids().join(", ") }),
     }
+}
+
+/// `couch-short-N` / `couch-long-N` with 1 ≤ N ≤ [`MAX_CORNERS`] → (long, N).
+fn parse_couch(id: &str) -> Option<(bool, usize)> {
+    let rest = id.strip_prefix("couch-")?;
+    let (kind, n) = rest.split_once('-')?;
+    let long = match kind {
+        "short" => false,
+        "long" => true,
+        _ => return None,
+    };
+    let n: usize = n.parse().ok()?;
+    (1..=MAX_CORNERS).contains(&n).then_some((long, n))
 }
 
 /// Box Pusher (train) and Box Pusher w/ Obstacles (test) as tasks.
@@ -194,6 +224,142 @@ impl TaskEnv for BoxPusherTask {
     fn intervene(&mut self, iv: &Intervention) -> Result<(), EnvError> {
         self.env_mut().intervene(iv)
     }
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
+    }
+}
+
+/// Couch Moving with N corners: `couch-short-N` (walks of 12–19 cells, training at N = 3) or
+/// `couch-long-N` (20–23 cells).
+pub struct CouchTask {
+    env: TimeLimit<CouchMoving>,
+    info: TaskInfo,
+}
+
+/// Most corners a couch task may have.
+pub const MAX_CORNERS: usize = 12;
+
+impl CouchTask {
+    /// The task with `corners` corners, short or long corridors.
+    pub fn new(corners: usize, long: bool) -> Self {
+        let cfg = CouchConfig::new(corners, long);
+        // Training length 150 at short-3; evaluation 100·(N−1) for long mazes (decisions.md).
+        let max_steps = if long { 100 * corners.saturating_sub(1).max(1) } else { 50 * corners.max(1) };
+        let kind = if long { "long" } else { "short" };
+        let info = TaskInfo {
+            id: format!("couch-{kind}-{corners}"),
+            description: format!(
+                "Move the couch through a maze with {corners} corners ({} corridors); rotate it only in chambers",
+                if long { "20–23-cell" } else { "12–19-cell" }
+            ),
+            max_steps,
+            layout: plan::couch::layout(),
+            plan: PlanConfig { epsilon: 0.025, stride: 4, max_len: 50 },
+            reward: RewardConfig {
+                eps_agent: 0.3,
+                eps_world: 0.0,
+                max_skip: 10,
+                w: 30.0,
+                end_bonus: 10.0,
+                end_window: 4,
+                task_weight: 0.5,
+            },
+            sub_goal_ahead: 5,
+            goal_dim: 2,
+        };
+        Self { env: TimeLimit::new(CouchMoving::new(cfg), max_steps), info }
+    }
+
+    /// The underlying physics env.
+    pub fn env(&self) -> &CouchMoving {
+        self.env.inner()
+    }
+}
+
+impl Env for CouchTask {
+    fn spec(&self) -> &EnvSpec {
+        self.env.spec()
+    }
+    fn reset(&mut self, seed: u64) -> Vec<f32> {
+        self.env.reset(seed)
+    }
+    fn step(&mut self, action: &[f32]) -> Result<StepResult, EnvError> {
+        self.env.step(action)
+    }
+}
+
+impl TaskEnv for CouchTask {
+    fn info(&self) -> &TaskInfo {
+        &self.info
+    }
+    fn high_level_state(&self) -> Vec<f32> {
+        self.env().position().to_vec()
+    }
+    fn goal(&self) -> Vec<f32> {
+        let g = self.env().maze().goal;
+        couch::to_world([g[0] as f32, g[1] as f32]).to_vec()
+    }
+    fn plan(&self, _variant: usize) -> Result<Vec<Vec<f32>>, PlanError> {
+        plan::couch::heuristic(self.env().maze(), self.env().position())
+    }
+    fn plan_from_sketch(&self, sketch: &[[f32; 2]]) -> Result<Vec<Vec<f32>>, PlanError> {
+        plan::couch::from_sketch(self.env().maze(), sketch)
+    }
+    fn scene(&self) -> serde_json::Value {
+        let e = self.env();
+        let m = e.maze();
+        let (centre, heading) = e.pose();
+        let cfg = e.config();
+        let w = |c: [i32; 2]| couch::to_world([c[0] as f32, c[1] as f32]);
+        serde_json::json!({
+            "kind": "couch",
+            "unit": couch::UNIT,
+            "walls": m.wall_runs().iter().map(|[x0, x1, y]| {
+                let a = couch::to_world([*x0 as f32 - 0.5, *y as f32 - 0.5]);
+                let b = couch::to_world([*x1 as f32 + 0.5, *y as f32 + 0.5]);
+                [a[0], a[1], b[0], b[1]]
+            }).collect::<Vec<_>>(),
+            "chambers": m.chambers.iter().map(|&c| w(c)).collect::<Vec<_>>(),
+            "corners": m.path.iter().map(|&c| w(c)).collect::<Vec<_>>(),
+            "goal": w(m.goal),
+            "success_radius": cfg.success_radius,
+            "couch": {
+                "centre": couch::to_world(centre),
+                "heading": heading,
+                "thickness": cfg.thickness * couch::UNIT,
+                "bar": cfg.bar,
+            },
+            "agent": e.position(),
+        })
+    }
+    fn oracle(&self) -> Box<dyn Controller> {
+        Box::new(CouchOracle::default())
+    }
+    fn steps(&self) -> usize {
+        self.env.steps()
+    }
+    fn set_max_steps(&mut self, max_steps: usize) {
+        self.env.set_max_steps(max_steps);
+    }
+    fn observe(&self) -> Vec<f32> {
+        self.env().observe()
+    }
+    fn intervene(&mut self, iv: &Intervention) -> Result<(), EnvError> {
+        self.env.inner_mut().intervene(iv)
+    }
+    fn plan_features(&self, obs: &mut [f32], plan: &[Vec<f32>], closest: usize) {
+        // The local direction of the full-resolution plan at the matched index (reference §2.2).
+        let n = plan.len();
+        if n < 2 || obs.len() < 15 {
+            return;
+        }
+        let (a, b) = (&plan[closest.min(n - 2)], &plan[(closest + 1).min(n - 1)]);
+        obs[13] = b[0] - a[0];
+        obs[14] = b[1] - a[1];
+    }
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
+    }
 }
 
 #[cfg(test)]
@@ -247,7 +413,16 @@ mod tests {
             for seed in 0..64 {
                 task.reset(seed);
                 let plan = task.plan(seed as usize).unwrap_or_else(|e| panic!("{id} seed {seed}: {e}"));
-                assert_eq!(&plan.last().unwrap()[2..], task.goal().as_slice());
+                let last = plan.last().unwrap();
+                let goal = task.goal();
+                if task.info().layout.has_world() {
+                    // Box Pusher: the last state's box sits exactly on the goal.
+                    assert_eq!(&last[2..], goal.as_slice());
+                } else {
+                    // Couch: the path ends one cell past the goal.
+                    let d = ((last[0] - goal[0]).powi(2) + (last[1] - goal[1]).powi(2)).sqrt();
+                    assert!(d <= 1.01 * couch::UNIT, "{id} seed {seed}: {d}");
+                }
             }
         }
     }

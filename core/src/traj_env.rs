@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::env::{EnvError, Intervention, StepInfo, StepResult};
-use crate::plan::{PlanError, PlanTokens, ProcessedPlan};
+use crate::plan::{PlanConfig, PlanError, PlanTokens, ProcessedPlan};
 use crate::reward::{self, MatchState, RewardConfig};
 use crate::task::TaskEnv;
 
@@ -46,6 +46,7 @@ pub struct TrajectoryEnv {
     task: Box<dyn TaskEnv>,
     cfg: TrajConfig,
     reward: RewardConfig,
+    plan_cfg: PlanConfig,
     plan: ProcessedPlan,
     plan_version: u64,
     plans_made: usize,
@@ -64,6 +65,7 @@ impl TrajectoryEnv {
     /// Wraps `task`; the reward constants are the task's defaults.
     pub fn new(task: Box<dyn TaskEnv>, cfg: TrajConfig) -> Self {
         let reward = task.info().reward.clone();
+        let plan_cfg = task.info().plan.clone();
         let placeholder =
             ProcessedPlan { full: vec![task.high_level_state()], tokens: vec![task.high_level_state()], epsilon: 1.0 };
         let frame_dim = task.spec().observation.dim() + if cfg.prev_action { task.spec().action.dim() } else { 0 };
@@ -72,6 +74,7 @@ impl TrajectoryEnv {
             task,
             cfg: TrajConfig { k, ..cfg },
             reward,
+            plan_cfg,
             plan: placeholder,
             plan_version: 0,
             plans_made: 0,
@@ -87,6 +90,16 @@ impl TrajectoryEnv {
     /// Overrides the matching and reward constants.
     pub fn set_reward_config(&mut self, reward: RewardConfig) {
         self.reward = reward;
+    }
+
+    /// Overrides the plan preprocessing (ε, stride, max_len) for plans installed from now on.
+    pub fn set_plan_config(&mut self, cfg: PlanConfig) {
+        self.plan_cfg = cfg;
+    }
+
+    /// The plan preprocessing in use.
+    pub fn plan_config(&self) -> &PlanConfig {
+        &self.plan_cfg
     }
 
     /// The wrapped task.
@@ -168,6 +181,7 @@ impl TrajectoryEnv {
         }
         self.task.intervene(iv)?;
         self.obs = self.task.observe();
+        self.task.plan_features(&mut self.obs, &self.plan.full, self.matcher.closest);
         let last = self.frames.len() - self.frame_dim();
         self.frames[last..last + self.obs.len()].copy_from_slice(&self.obs);
         Ok(self.observe())
@@ -181,7 +195,7 @@ impl TrajectoryEnv {
 
     fn install_plan(&mut self, raw: &[Vec<f32>]) -> Result<(), PlanError> {
         let info = self.task.info();
-        self.plan = ProcessedPlan::new(raw, &info.layout, &info.plan)?;
+        self.plan = ProcessedPlan::new(raw, &info.layout, &self.plan_cfg)?;
         self.plan_version += 1;
         self.plans_made += 1;
         self.matcher = MatchState::default();
@@ -189,6 +203,7 @@ impl TrajectoryEnv {
         // Matching runs on reset too, so the first step's progress is measured from here.
         let hl = self.task.high_level_state();
         reward::match_step(&self.plan.full, info.layout.agent_dims, &hl, &self.reward, &mut self.matcher);
+        self.task.plan_features(&mut self.obs, &self.plan.full, self.matcher.closest);
         // Older frames are masked out but kept, as the reference's clear_past_obs does.
         self.valid = 0;
         self.push_frame();
@@ -229,18 +244,20 @@ impl TrajectoryEnv {
             let start = self.frames.len() - fd + self.obs.len();
             self.frames[start..start + action.len()].copy_from_slice(action);
         }
-        self.obs = inner.obs.clone();
-        self.push_frame();
         let info = self.task.info();
         let hl = self.task.high_level_state();
         let task_reward = inner.info.term("task").unwrap_or(inner.reward);
         let outcome = reward::match_step(&self.plan.full, info.layout.agent_dims, &hl, &self.reward, &mut self.matcher);
         self.unmatched = if outcome.matched { 0 } else { self.unmatched + 1 };
+        let mut obs = inner.obs;
+        self.task.plan_features(&mut obs, &self.plan.full, self.matcher.closest);
+        self.obs = obs.clone();
+        self.push_frame();
         let terms = reward::trajectory_reward(&outcome, &self.matcher, self.plan.full.len(), task_reward, &self.reward);
         let success = inner.info.success;
         let terminated = inner.terminated || (self.cfg.early_success && success);
         let result = StepResult {
-            obs: inner.obs,
+            obs,
             reward: terms.total(),
             terminated,
             truncated: inner.truncated && !terminated,

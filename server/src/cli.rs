@@ -148,6 +148,12 @@ struct EpisodeArgs {
     /// Episode length (defaults to the task's).
     #[arg(long)]
     max_steps: Option<usize>,
+    /// Plan stride override, for the granularity ablation (defaults to the task's).
+    #[arg(long)]
+    stride: Option<usize>,
+    /// Plan resampling ε override, world units (defaults to the task's).
+    #[arg(long)]
+    epsilon: Option<f32>,
 }
 
 impl EpisodeArgs {
@@ -158,6 +164,8 @@ impl EpisodeArgs {
             replan_after: self.replan_after,
             max_plans: if self.replan { self.max_plans.max(1) } else { 1 },
             max_steps: self.max_steps,
+            stride: self.stride,
+            epsilon: self.epsilon,
         }
     }
 }

@@ -248,10 +248,12 @@ mod tests {
 
     #[test]
     fn every_shipped_config_resolves() {
-        for name in ["gpt2", "lstm", "gc", "sgc"] {
-            let p = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("configs/box-pusher-{name}.toml"));
-            let cfg = load_config(&p, &[], None).unwrap_or_else(|e| panic!("{name}: {e:#}"));
-            assert_eq!(cfg.ppo.steps_per_epoch, 20_000);
+        for task in ["box-pusher", "couch"] {
+            for name in ["gpt2", "lstm", "gc", "sgc"] {
+                let p = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("configs/{task}-{name}.toml"));
+                let cfg = load_config(&p, &[], None).unwrap_or_else(|e| panic!("{task}-{name}: {e:#}"));
+                assert_eq!(cfg.ppo.steps_per_epoch, 20_000);
+            }
         }
     }
 

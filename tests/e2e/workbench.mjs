@@ -145,7 +145,31 @@ result.frame_ms_p50 = quantile(s.frameMs, 0.5);
 result.frame_ms_p95 = quantile(s.frameMs, 0.95);
 result.fps_p50 = result.frame_ms_p50 ? 1000 / result.frame_ms_p50 : null;
 
-// 7. A tiny training job started from the UI gets chart points.
+// 7. Couch Moving: the maze is drawn, the oracle solves it, and a sketch into a wall is refused visibly.
+await page.goto(`${env.TR2_URL}/?task=couch-short-3&seed=1`);
+await waitFor(() => window.tr2 && window.tr2.state().ready && window.tr2.state().frames === 1);
+await page.selectOption("#speed", "2");
+await page.click("#play");
+await waitFor(() => window.tr2.state().step >= 40);
+await page.screenshot({ path: `${env.SHOTS}/08-couch-playing.png` });
+await waitFor(() => window.tr2.state().done, undefined, 120000);
+s = await state();
+assert.ok(s.success, `the couch oracle solves seed 1: ${JSON.stringify({ step: s.step })}`);
+result.couch_oracle_steps = s.step;
+await page.screenshot({ path: `${env.SHOTS}/09-couch-success.png` });
+await page.click("#sketch-toggle");
+const wb = await page.locator("#world").boundingBox();
+await page.mouse.move(wb.x + 3, wb.y + 3);
+await page.mouse.down();
+await page.mouse.move(wb.x + 40, wb.y + 40, { steps: 5 });
+await page.mouse.up();
+await waitFor(() => window.tr2.state().error.includes("wall") || window.tr2.state().error.includes("outside"));
+result.couch_wall_sketch_error = (await state()).error;
+await page.screenshot({ path: `${env.SHOTS}/10-couch-wall-sketch.png` });
+await page.click("#sketch-clear");
+await page.click("#sketch-toggle");
+
+// 8. A tiny training job started from the UI gets chart points.
 await page.click("#tab-training");
 await page.fill("#f-epochs", "3");
 await page.fill("#f-envs", "2");

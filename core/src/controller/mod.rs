@@ -2,9 +2,11 @@
 //! baselines, and (later) learned policies behind the same trait.
 
 mod box_pusher;
+mod couch;
 mod policy;
 
 pub use box_pusher::BoxPusherOracle;
+pub use couch::CouchOracle;
 pub use policy::PolicyController;
 
 use rand::RngExt;

@@ -5,6 +5,7 @@
 
 mod box_pusher;
 pub mod check;
+pub mod couch;
 mod time_limit;
 
 pub use box_pusher::{BoxPusher, BoxPusherConfig, BoxPusherLayout};

@@ -2,6 +2,7 @@
 //! their preprocessing for matching and for the model.
 
 pub mod box_pusher;
+pub mod couch;
 mod process;
 
 pub use process::{PlanConfig, PlanTokens, ProcessedPlan, resample, subsample};
@@ -70,6 +71,12 @@ pub enum PlanError {
     TooLong {
         /// Number of points given.
         len: usize,
+    },
+    /// A sketched point lies inside a wall.
+    #[error("point {index} lies inside a wall")]
+    InWall {
+        /// Index of the offending point.
+        index: usize,
     },
     /// The heuristic planner did not reach the goal within its step budget.
     #[error("the planner did not finish within {steps} steps")]

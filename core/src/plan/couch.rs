@@ -1,0 +1,125 @@
+//! Couch Moving's abstract side: the couch is a point mass walking the maze's
+//! path through every corner (reference §2.2), in world units.
+
+use super::{PlanError, StateLayout, validate_points};
+use crate::env::couch::{GRID, Maze, UNIT, to_cell, to_world};
+
+/// The high-level state: the couch's offset-corrected position.
+pub fn layout() -> StateLayout {
+    let half = GRID as f32 / 2.0 * UNIT;
+    StateLayout { names: vec!["x", "y"], agent_dims: 2, low: vec![-half; 2], high: vec![half; 2] }
+}
+
+/// Walks from `from` to `to` in steps of one cell (the reference's 0.01), `from` excluded.
+fn walk(from: [f32; 2], to: [f32; 2], out: &mut Vec<Vec<f32>>) -> Result<(), PlanError> {
+    let gap = [to[0] - from[0], to[1] - from[1]];
+    let len = (gap[0] * gap[0] + gap[1] * gap[1]).sqrt();
+    let n = (len / UNIT).ceil().max(1.0) as usize;
+    if out.len() + n > super::MAX_PLAN_POINTS {
+        return Err(PlanError::TooLong { len: out.len() + n });
+    }
+    for i in 1..=n {
+        let s = i as f32 / n as f32;
+        out.push(vec![from[0] + gap[0] * s, from[1] + gap[1] * s]);
+    }
+    Ok(())
+}
+
+fn cell_xy(c: [i32; 2]) -> [f32; 2] {
+    to_world([c[0] as f32, c[1] as f32])
+}
+
+/// The heuristic plan from `at` (world units): join the maze path at its nearest point and walk
+/// every remaining corner to the end. From the start, this is the reference's full path.
+pub fn heuristic(maze: &Maze, at: [f32; 2]) -> Result<Vec<Vec<f32>>, PlanError> {
+    let d0 = maze.dirs[0];
+    let first = [maze.path[0][0] + d0[0], maze.path[0][1] + d0[1]];
+    let mut corners = vec![cell_xy(first)];
+    corners.extend(maze.path[1..].iter().map(|&c| cell_xy(c)));
+    // The nearest point on the path polyline (the later one on ties), and the segment it lies on.
+    let (mut best, mut seg, mut near) = (f32::INFINITY, 0, corners[0]);
+    for i in 0..corners.len() - 1 {
+        let (a, b) = (corners[i], corners[i + 1]);
+        let ab = [b[0] - a[0], b[1] - a[1]];
+        let l2 = (ab[0] * ab[0] + ab[1] * ab[1]).max(1e-12);
+        let s = (((at[0] - a[0]) * ab[0] + (at[1] - a[1]) * ab[1]) / l2).clamp(0.0, 1.0);
+        let p = [a[0] + ab[0] * s, a[1] + ab[1] * s];
+        let d = ((p[0] - at[0]).powi(2) + (p[1] - at[1]).powi(2)).sqrt();
+        if d <= best + 1e-6 {
+            (best, seg, near) = (d, i, p);
+        }
+    }
+    let mut out = vec![at.to_vec()];
+    walk(at, near, &mut out)?;
+    let mut from = near;
+    for &c in &corners[seg + 1..] {
+        walk(from, c, &mut out)?;
+        from = c;
+    }
+    Ok(out)
+}
+
+/// A person's sketch (world units) walked in one-cell steps; every point must lie in a free cell.
+pub fn from_sketch(maze: &Maze, sketch: &[[f32; 2]]) -> Result<Vec<Vec<f32>>, PlanError> {
+    let l = layout();
+    validate_points(sketch, 2, &l.low, &l.high)?;
+    for (index, p) in sketch.iter().enumerate() {
+        let c = to_cell(*p);
+        if !maze.is_free(c[0].round() as i32, c[1].round() as i32) {
+            return Err(PlanError::InWall { index });
+        }
+    }
+    let mut out = vec![sketch[0].to_vec()];
+    for w in sketch.windows(2) {
+        walk(w[0], w[1], &mut out)?;
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::couch::MazeConfig;
+
+    fn maze() -> Maze {
+        Maze::generate(&MazeConfig { corners: 3, min_len: 12, max_len: 19 }, 3)
+    }
+
+    #[test]
+    fn the_plan_walks_every_corner_in_one_cell_steps_through_free_cells() {
+        let m = maze();
+        let d0 = m.dirs[0];
+        let start = cell_xy([m.path[0][0] + d0[0], m.path[0][1] + d0[1]]);
+        let plan = heuristic(&m, start).unwrap();
+        assert_eq!(plan[0], start.to_vec());
+        assert_eq!(plan.last().unwrap(), &cell_xy(*m.path.last().unwrap()).to_vec());
+        for w in plan.windows(2) {
+            let step = ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt();
+            assert!(step <= UNIT * 1.001, "step {step}");
+        }
+        for p in &plan {
+            let c = to_cell([p[0], p[1]]);
+            assert!(m.is_free(c[0].round() as i32, c[1].round() as i32), "{p:?} is in a wall");
+        }
+        for &corner in &m.path[1..] {
+            let c = cell_xy(corner);
+            assert!(plan.iter().any(|p| (p[0] - c[0]).abs() + (p[1] - c[1]).abs() < 1e-5));
+        }
+    }
+
+    #[test]
+    fn replanning_joins_the_path_ahead_and_sketches_refuse_walls() {
+        let m = maze();
+        let mid = cell_xy(m.chambers[1]);
+        let plan = heuristic(&m, [mid[0] + 0.004, mid[1] + 0.004]).unwrap();
+        assert!(plan.len() > 3);
+        assert_eq!(plan.last().unwrap(), &cell_xy(*m.path.last().unwrap()).to_vec());
+        let wall = (0..GRID).flat_map(|y| (0..GRID).map(move |x| [x, y])).find(|&[x, y]| m.is_wall(x, y)).unwrap();
+        let err = from_sketch(&m, &[mid, cell_xy(wall)]).unwrap_err();
+        assert_eq!(err, PlanError::InWall { index: 1 });
+        assert!(err.to_string().contains("wall"));
+        assert!(from_sketch(&m, &[mid, [mid[0] + 0.01, mid[1]]]).is_ok());
+        assert_eq!(from_sketch(&m, &[]).unwrap_err(), PlanError::Empty);
+        assert!(matches!(from_sketch(&m, &[[f32::NAN, 0.0]]), Err(PlanError::NonFinite { .. })));
+    }
+}
