@@ -282,12 +282,20 @@ fn bad_jobs_and_cross_origin_sockets_are_refused() {
     let mut socket = ws(addr, None).unwrap();
     socket.send(tungstenite::Message::text("{\"dance\": 1}")).unwrap();
     assert_eq!(next_event(&mut socket)["type"], "error");
-    socket.send(tungstenite::Message::text("x".repeat(MAX_BODY + 1))).unwrap();
-    let closed = loop {
-        match socket.read() {
-            Ok(tungstenite::Message::Close(_)) | Err(_) => break true,
-            Ok(_) => continue,
+    // The server may close while the frame is still being written (a broken pipe): closed either way.
+    if let tungstenite::stream::MaybeTlsStream::Plain(tcp) = socket.get_ref() {
+        tcp.set_read_timeout(Some(std::time::Duration::from_secs(10))).unwrap();
+    }
+    if socket.send(tungstenite::Message::text("x".repeat(MAX_BODY + 1))).is_ok() {
+        loop {
+            match socket.read() {
+                Ok(tungstenite::Message::Close(_)) => break,
+                Err(tungstenite::Error::Io(e)) if e.kind() == std::io::ErrorKind::WouldBlock => {
+                    panic!("the server kept the socket open after an oversized message")
+                }
+                Err(_) => break,
+                Ok(_) => continue,
+            }
         }
-    };
-    assert!(closed);
+    }
 }

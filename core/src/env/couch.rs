@@ -141,13 +141,19 @@ impl Maze {
             heading = dir;
             at = end;
         }
+        // The goal must lie well away from the first corridor (twice the 5-cell success radius), so
+        // that no maze counts as solved from the start through a wall.
+        let last = dirs[dirs.len() - 1];
+        let goal = [at[0] - last[0], at[1] - last[1]];
+        let far = |c: &[i32; 2]| (c[0] - goal[0]).pow(2) + (c[1] - goal[1]).pow(2) > 100;
+        if !far(&start) || !occupied[0].iter().all(far) {
+            return None;
+        }
         let mut free = vec![false; (GRID * GRID) as usize];
         free[(start[1] * GRID + start[0]) as usize] = true;
         for c in occupied.iter().flatten() {
             free[(c[1] * GRID + c[0]) as usize] = true;
         }
-        let last = dirs[dirs.len() - 1];
-        let goal = [at[0] - last[0], at[1] - last[1]];
         Some(Self { free, path, dirs, chambers, goal })
     }
 }
@@ -441,6 +447,8 @@ mod tests {
                 let corridor: i32 = m.dirs.len() as i32 * 23 + 1 + 9 * m.chambers.len() as i32;
                 assert!(m.free.iter().filter(|&&f| f).count() as i32 <= corridor);
                 assert!(m.is_free(m.goal[0], m.goal[1]));
+                let d = |c: [i32; 2]| (((c[0] - m.goal[0]).pow(2) + (c[1] - m.goal[1]).pow(2)) as f32).sqrt();
+                assert!(d(m.path[0]) > 10.0 && d(m.path[1]) > 10.0, "the goal is far from the first corridor");
                 for [x0, x1, y] in m.wall_runs() {
                     assert!((x0..=x1).all(|x| m.is_wall(x, y)));
                 }
