@@ -90,11 +90,12 @@ async function newEpisode() {
     const controller = $("controller").value;
     if (controller !== "oracle") player.load_checkpoint(await checkpointBytes(controller));
     player.set_auto_replan(JSON.stringify($("auto-replan").checked ? AUTO_REPLAN : NO_REPLAN));
-    let frame = JSON.parse(player.frame());
+    st.staticScene = JSON.parse(player.scene());
+    let frame = full(JSON.parse(player.frame()));
     const points = sketchPoints();
     st.planSource = "heuristic";
     if (points.length >= 2) {
-      frame = JSON.parse(player.set_sketch(JSON.stringify(points)));
+      frame = full(JSON.parse(player.set_sketch(JSON.stringify(points))));
       st.planSource = "sketch";
     }
     st.player = player;
@@ -104,6 +105,12 @@ async function newEpisode() {
     showError(String(e.message || e));
   }
   render();
+}
+
+// Frames carry only the moving parts of the scene; the static parts (maze walls) come once per episode.
+function full(frame) {
+  frame.scene = { ...st.staticScene, ...frame.scene };
+  return frame;
 }
 
 function stepOnce() {
@@ -118,7 +125,7 @@ function stepOnce() {
   (planChanged ? st.prefillMs : st.stepMs).push(ms);
   if (frames.length === 0) return false;
   const attention = JSON.parse(p.attention());
-  st.frames.push({ frame: frames[0], attention });
+  st.frames.push({ frame: full(frames[0]), attention });
   return !frames[0].done;
 }
 
@@ -371,7 +378,7 @@ window.addEventListener("mousemove", (e) => {
     if (Math.hypot(xy[0] - last[0], xy[1] - last[1]) > 0.01 * view().half) { stroke.push(xy); updatePreview(); render(); }
   } else if (st.drag) {
     try {
-      const frame = JSON.parse(st.player.intervene(JSON.stringify({ kind: "place", body: st.drag, xy: eventXY(e) })));
+      const frame = full(JSON.parse(st.player.intervene(JSON.stringify({ kind: "place", body: st.drag, xy: eventXY(e) }))));
       const last = st.frames[st.frames.length - 1];
       st.frames[st.frames.length - 1] = { frame, attention: last.attention };
       st.view = null;
@@ -421,7 +428,7 @@ $("reset").onclick = () => newEpisode();
 $("replan").onclick = () => {
   if (!st.player || st.replay) return;
   try {
-    const frame = JSON.parse(st.player.replan());
+    const frame = full(JSON.parse(st.player.replan()));
     st.frames[st.frames.length - 1] = { frame, attention: current()?.attention ?? null };
     render();
   } catch (e) { showError(String(e.message || e)); }

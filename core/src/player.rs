@@ -15,7 +15,7 @@ use crate::traj_env::{TrajConfig, TrajObs, TrajectoryEnv};
 pub struct Frame {
     /// Steps taken in the episode.
     pub step: usize,
-    /// Bodies, goal and obstacles as plain data.
+    /// The moving parts of the scene (bodies); [`Player::scene`] has the static rest.
     pub scene: serde_json::Value,
     /// The full-resolution plan being followed.
     pub plan: Vec<Vec<f32>>,
@@ -186,7 +186,7 @@ impl Player {
         let (reward, info) = self.last.clone().unwrap_or_default();
         Frame {
             step: self.env.task().steps(),
-            scene: self.env.task().scene(),
+            scene: self.env.task().scene_dynamic(),
             plan: self.env.plan().full.clone(),
             tokens: self.env.plan().tokens.clone(),
             farthest: ms.farthest,
@@ -197,6 +197,11 @@ impl Player {
             done: self.env.is_over(),
             plans: self.env.plans_made(),
         }
+    }
+
+    /// The whole scene now, static parts (walls, goal, …) included.
+    pub fn scene(&self) -> serde_json::Value {
+        self.env.task().scene()
     }
 
     /// What the controller attended to at the last step (transformer policies recording attention).

@@ -44,6 +44,11 @@ pub trait TaskEnv: Env {
     fn plan_from_sketch(&self, sketch: &[[f32; 2]]) -> Result<Vec<Vec<f32>>, PlanError>;
     /// The scene as plain data (bodies, goal, obstacles) for the CLI and the UI.
     fn scene(&self) -> serde_json::Value;
+    /// The parts of the scene that move during an episode (per-frame data for the player);
+    /// static parts such as maze walls are left out. The whole scene by default.
+    fn scene_dynamic(&self) -> serde_json::Value {
+        self.scene()
+    }
     /// A scripted controller that follows plans without learning.
     fn oracle(&self) -> Box<dyn Controller>;
     /// Steps taken in the current episode.
@@ -323,6 +328,21 @@ impl TaskEnv for CouchTask {
             "corners": m.path.iter().map(|&c| w(c)).collect::<Vec<_>>(),
             "goal": w(m.goal),
             "success_radius": cfg.success_radius,
+            "couch": {
+                "centre": couch::to_world(centre),
+                "heading": heading,
+                "thickness": cfg.thickness * couch::UNIT,
+                "bar": cfg.bar,
+            },
+            "agent": e.position(),
+        })
+    }
+    fn scene_dynamic(&self) -> serde_json::Value {
+        let e = self.env();
+        let (centre, heading) = e.pose();
+        let cfg = e.config();
+        serde_json::json!({
+            "kind": "couch",
             "couch": {
                 "centre": couch::to_world(centre),
                 "heading": heading,

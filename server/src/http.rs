@@ -225,7 +225,8 @@ async fn rollout(
         };
         let mut frames = vec![first];
         frames.extend(player.step(steps).map_err(|e| unprocessable(&e))?);
-        Ok(json!({ "task": req.task, "seed": req.seed, "controller": req.controller, "frames": frames }))
+        let scene = player.scene();
+        Ok(json!({ "task": req.task, "seed": req.seed, "controller": req.controller, "scene": scene, "frames": frames }))
     })
     .await
     .map_err(internal)?

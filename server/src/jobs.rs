@@ -401,6 +401,7 @@ fn live_rollout(id: &str, epoch: usize, ck: &Checkpoint) -> Option<JobEvent> {
     let mut player = Player::new(&ck.header.task, 0, traj).ok()?;
     player.set_controller(Box::new(PolicyController::new(ck.net.clone(), m, &device)));
     let first = player.frame();
+    let scene = player.scene();
     let mut states = vec![player.env().task().high_level_state()];
     let mut success = false;
     while !player.env().is_over() {
@@ -408,5 +409,5 @@ fn live_rollout(id: &str, epoch: usize, ck: &Checkpoint) -> Option<JobEvent> {
         success = f.last().is_some_and(|f| f.success);
         states.push(player.env().task().high_level_state());
     }
-    Some(JobEvent::Rollout { job: id.into(), epoch, plan: first.plan, scene: first.scene, states, success })
+    Some(JobEvent::Rollout { job: id.into(), epoch, plan: first.plan, scene, states, success })
 }

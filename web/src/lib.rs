@@ -113,6 +113,11 @@ impl Player {
         json(&self.inner.step(n).map_err(js_err)?)
     }
 
+    /// The whole scene (static parts such as maze walls included) as JSON; frames carry only the moving parts.
+    pub fn scene(&self) -> Result<String, JsError> {
+        json(&self.inner.scene())
+    }
+
     /// The current frame as JSON.
     pub fn frame(&self) -> Result<String, JsError> {
         json(&self.inner.frame())
