@@ -16,6 +16,7 @@ use tr2_server::http::{AppState, app};
 use tr2_server::webbuild;
 
 const POLICY: &str = "box-pusher-gpt2/best_return.safetensors";
+const COUCH_POLICY: &str = "couch-gpt2/best_return.safetensors";
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
@@ -80,6 +81,7 @@ fn the_workbench_works_in_headless_chromium() {
         .env("ORACLE_SEED", oracle_seed.to_string())
         .env("ORACLE_DIGEST", &oracle.digest)
         .env("POLICY", POLICY)
+        .env("COUCH_POLICY", COUCH_POLICY)
         .env("POLICY_SEED", solved.seed.to_string())
         .env("POLICY_DIGEST", &solved.digest)
         .env("BENCH_SEED", long.seed.to_string())

@@ -168,6 +168,18 @@ result.couch_wall_sketch_error = (await state()).error;
 await page.screenshot({ path: `${env.SHOTS}/10-couch-wall-sketch.png` });
 await page.click("#sketch-clear");
 await page.click("#sketch-toggle");
+// The shipped Couch checkpoint drives the couch in the browser, with attention over the maze plan.
+await page.goto(`${env.TR2_URL}/?task=couch-short-3&seed=1&controller=${encodeURIComponent(env.COUCH_POLICY)}`);
+await waitFor(() => window.tr2 && window.tr2.state().ready && window.tr2.state().frames === 1);
+await page.selectOption("#speed", "1");
+await page.click("#play");
+await waitFor(() => window.tr2.state().step >= 60 || window.tr2.state().done, undefined, 120000);
+await page.click("#play");
+s = await state();
+assert.ok(s.attentionInk > 100, `couch attention canvas should not be blank (${s.attentionInk})`);
+result.couch_policy_step_ms_p50 = quantile(s.stepMs, 0.5);
+result.couch_policy_step_ms_p95 = quantile(s.stepMs, 0.95);
+await page.screenshot({ path: `${env.SHOTS}/11-couch-policy-attention.png` });
 
 // 8. A tiny training job started from the UI gets chart points.
 await page.click("#tab-training");
