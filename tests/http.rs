@@ -84,6 +84,9 @@ fn bad_requests_get_json_errors_with_4xx_codes() {
         (json!({"task": "box-pusher", "seed": -1}).to_string(), 422, "seed"),
         (json!({"task": "box-pusher", "seed": 1, "extra": 1}).to_string(), 422, "extra"),
         ("{not json".to_string(), 400, ""),
+        // JSON has no NaN or infinity: both are refused before any handler runs.
+        (r#"{"task": "box-pusher", "seed": 1, "sketch": [[NaN, 0.0], [0.2, 0.2]]}"#.to_string(), 400, ""),
+        (r#"{"task": "box-pusher", "seed": 1, "sketch": [[1e999, 0.0], [0.2, 0.2]]}"#.to_string(), 400, ""),
     ];
     for (body, code, needle) in cases {
         let (status, v) = post(addr, "/api/plan", &body);
