@@ -96,5 +96,8 @@ fn the_workbench_works_in_headless_chromium() {
     // The benchmark part: printed for the record, never asserted.
     eprintln!("browser measurements ({}): {result:#}", shots.display());
     assert_eq!(result["oracle_digest_browser"], oracle.digest.as_str());
+    // The policy's digest may differ in the last bits (see DESIGN.md), but not its outcome.
+    assert_eq!(result["policy_success"], true);
+    eprintln!("policy episode: native {} steps, browser {} steps", solved.steps, result["policy_steps"]);
     assert!(result["chart_points"].as_u64() >= Some(2));
 }
