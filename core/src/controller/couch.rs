@@ -3,7 +3,7 @@
 //! a chamber when the coming corner needs its legs on the other side.
 
 use super::Controller;
-use crate::env::couch::{to_cell, to_world};
+use crate::env::couch::{Maze, to_cell, to_world};
 use crate::plan;
 use crate::task::CouchTask;
 use crate::traj_env::{TrajObs, TrajectoryEnv};
@@ -19,14 +19,16 @@ pub struct CouchOracle {
     pub turn_gain: f32,
     /// Turn the couch round in a chamber when the coming corner needs it (off: keep the legs' side).
     pub turn_round: bool,
-    /// Index into the densified plan of the last nearest point (progress only moves forward).
+    /// The maze's path in cells, densified to quarter cells; rebuilt when the plan (and so possibly the maze) changes.
+    path: Vec<[f32; 2]>,
+    /// Index into `path` of the last nearest point (progress only moves forward).
     progress: usize,
     plan_version: u64,
 }
 
 impl Default for CouchOracle {
     fn default() -> Self {
-        Self { speed: 15.0, lookahead: 1.5, turn_gain: 2.0, turn_round: true, progress: 0, plan_version: u64::MAX }
+        Self { speed: 15.0, lookahead: 1.5, turn_gain: 2.0, turn_round: true, path: Vec::new(), progress: 0, plan_version: u64::MAX }
     }
 }
 
@@ -35,29 +37,38 @@ fn wrap(a: f32) -> f32 {
     (a + std::f32::consts::PI).rem_euclid(t) - std::f32::consts::PI
 }
 
+/// The maze's own path (corner to corner, not the resampled plan, which cuts corners), in cells,
+/// densified to quarter cells so that the lookahead is smooth.
+fn maze_path(maze: &Maze) -> Vec<[f32; 2]> {
+    let d0 = maze.dirs[0];
+    let first = to_world([(maze.path[0][0] + d0[0]) as f32, (maze.path[0][1] + d0[1]) as f32]);
+    let Ok(full) = plan::couch::heuristic(maze, first) else { return Vec::new() };
+    let mut path: Vec<[f32; 2]> = Vec::with_capacity(full.len() * 4);
+    for w in full.windows(2) {
+        let (a, b) = (to_cell([w[0][0], w[0][1]]), to_cell([w[1][0], w[1][1]]));
+        path.extend((0..4).map(|i| {
+            let s = i as f32 / 4.0;
+            [a[0] + (b[0] - a[0]) * s, a[1] + (b[1] - a[1]) * s]
+        }));
+    }
+    path.push(to_cell([full[full.len() - 1][0], full[full.len() - 1][1]]));
+    path
+}
+
 impl Controller for CouchOracle {
     fn act(&mut self, env: &TrajectoryEnv, obs: &TrajObs) -> Vec<f32> {
         let Some(task) = env.task().as_any().downcast_ref::<CouchTask>() else { return vec![0.0; 3] };
         let couch = task.env();
+        let maze = couch.maze();
         if obs.plan_version != self.plan_version {
             self.plan_version = obs.plan_version;
             self.progress = 0;
+            self.path = maze_path(maze);
         }
-        // The maze's own path (corner to corner, not the resampled plan, which cuts corners), in
-        // cells, densified to quarter cells so that the lookahead is smooth.
-        let maze = couch.maze();
-        let d0 = maze.dirs[0];
-        let first = to_world([(maze.path[0][0] + d0[0]) as f32, (maze.path[0][1] + d0[1]) as f32]);
-        let Ok(full) = plan::couch::heuristic(maze, first) else { return vec![0.0; 3] };
-        let mut path: Vec<[f32; 2]> = Vec::with_capacity(full.len() * 4);
-        for w in full.windows(2) {
-            let (a, b) = (to_cell([w[0][0], w[0][1]]), to_cell([w[1][0], w[1][1]]));
-            path.extend((0..4).map(|i| {
-                let s = i as f32 / 4.0;
-                [a[0] + (b[0] - a[0]) * s, a[1] + (b[1] - a[1]) * s]
-            }));
+        let path = &self.path;
+        if path.is_empty() {
+            return vec![0.0; 3];
         }
-        path.push(to_cell([full[full.len() - 1][0], full[full.len() - 1][1]]));
         let pos = to_cell(couch.position());
         let d2 = |p: &[f32; 2]| (p[0] - pos[0]).powi(2) + (p[1] - pos[1]).powi(2);
         let window = (self.progress..(self.progress + 24).min(path.len()))
@@ -73,7 +84,7 @@ impl Controller for CouchOracle {
         };
 
         // Legs side: keep the side the couch has; after this walk's chamber, take the coming corner's side.
-        let (_, th) = couch.pose();
+        let (centre, th) = couch.pose();
         let legs = [th.cos(), th.sin()];
         let walk = (0..maze.dirs.len())
             .min_by(|&a, &b| {
@@ -106,7 +117,6 @@ impl Controller for CouchOracle {
             }
         }
         let err = wrap(heading - th);
-        let centre = couch.pose().0;
         let v = couch.velocity();
         let (goal, speed) = match hold {
             Some(c) => (c, 0.0),
