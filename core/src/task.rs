@@ -301,8 +301,7 @@ impl TaskEnv for CouchTask {
         self.env().position().to_vec()
     }
     fn goal(&self) -> Vec<f32> {
-        let g = self.env().maze().goal;
-        couch::to_world([g[0] as f32, g[1] as f32]).to_vec()
+        couch::cell_to_world(self.env().maze().goal).to_vec()
     }
     fn plan(&self, _variant: usize) -> Result<Vec<Vec<f32>>, PlanError> {
         plan::couch::heuristic(self.env().maze(), self.env().position())
@@ -313,29 +312,23 @@ impl TaskEnv for CouchTask {
     fn scene(&self) -> serde_json::Value {
         let e = self.env();
         let m = e.maze();
-        let (centre, heading) = e.pose();
-        let cfg = e.config();
-        let w = |c: [i32; 2]| couch::to_world([c[0] as f32, c[1] as f32]);
-        serde_json::json!({
-            "kind": "couch",
-            "unit": couch::UNIT,
-            "walls": m.wall_runs().iter().map(|[x0, x1, y]| {
+        let w = |cells: &[[i32; 2]]| cells.iter().map(|&c| couch::cell_to_world(c)).collect::<Vec<_>>();
+        let mut scene = self.scene_dynamic();
+        scene["unit"] = couch::UNIT.into();
+        scene["walls"] = m
+            .wall_runs()
+            .iter()
+            .map(|[x0, x1, y]| {
                 let a = couch::to_world([*x0 as f32 - 0.5, *y as f32 - 0.5]);
                 let b = couch::to_world([*x1 as f32 + 0.5, *y as f32 + 0.5]);
-                [a[0], a[1], b[0], b[1]]
-            }).collect::<Vec<_>>(),
-            "chambers": m.chambers.iter().map(|&c| w(c)).collect::<Vec<_>>(),
-            "corners": m.path.iter().map(|&c| w(c)).collect::<Vec<_>>(),
-            "goal": w(m.goal),
-            "success_radius": cfg.success_radius,
-            "couch": {
-                "centre": couch::to_world(centre),
-                "heading": heading,
-                "thickness": cfg.thickness * couch::UNIT,
-                "bar": cfg.bar,
-            },
-            "agent": e.position(),
-        })
+                serde_json::json!([a[0], a[1], b[0], b[1]])
+            })
+            .collect();
+        scene["chambers"] = serde_json::json!(w(&m.chambers));
+        scene["corners"] = serde_json::json!(w(&m.path));
+        scene["goal"] = serde_json::json!(couch::cell_to_world(m.goal));
+        scene["success_radius"] = e.config().success_radius.into();
+        scene
     }
     fn scene_dynamic(&self) -> serde_json::Value {
         let e = self.env();

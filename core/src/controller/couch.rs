@@ -3,7 +3,7 @@
 //! a chamber when the coming corner needs its legs on the other side.
 
 use super::Controller;
-use crate::env::couch::{Maze, to_cell, to_world};
+use crate::env::couch::{Maze, cell_to_world, to_cell};
 use crate::plan;
 use crate::task::CouchTask;
 use crate::traj_env::{TrajObs, TrajectoryEnv};
@@ -40,9 +40,7 @@ fn wrap(a: f32) -> f32 {
 /// The maze's own path (corner to corner, not the resampled plan, which cuts corners), in cells,
 /// densified to quarter cells so that the lookahead is smooth.
 fn maze_path(maze: &Maze) -> Vec<[f32; 2]> {
-    let d0 = maze.dirs[0];
-    let first = to_world([(maze.path[0][0] + d0[0]) as f32, (maze.path[0][1] + d0[1]) as f32]);
-    let Ok(full) = plan::couch::heuristic(maze, first) else { return Vec::new() };
+    let Ok(full) = plan::couch::heuristic(maze, cell_to_world(maze.start())) else { return Vec::new() };
     let mut path: Vec<[f32; 2]> = Vec::with_capacity(full.len() * 4);
     for w in full.windows(2) {
         let (a, b) = (to_cell([w[0][0], w[0][1]]), to_cell([w[1][0], w[1][1]]));

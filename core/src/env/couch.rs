@@ -23,6 +23,11 @@ pub fn to_world(cell: [f32; 2]) -> [f32; 2] {
     [(cell[0] - GRID as f32 / 2.0) * UNIT, (cell[1] - GRID as f32 / 2.0) * UNIT]
 }
 
+/// The centre of grid cell `c`, in world units.
+pub fn cell_to_world(c: [i32; 2]) -> [f32; 2] {
+    to_world([c[0] as f32, c[1] as f32])
+}
+
 /// World units → cell coordinates (continuous).
 pub fn to_cell(xy: [f32; 2]) -> [f32; 2] {
     [xy[0] / UNIT + GRID as f32 / 2.0, xy[1] / UNIT + GRID as f32 / 2.0]
@@ -55,6 +60,12 @@ pub struct Maze {
 }
 
 impl Maze {
+    /// The first point of the path: one cell along the first walk (where the couch starts).
+    pub fn start(&self) -> [i32; 2] {
+        let (s, d) = (self.path[0], self.dirs[0]);
+        [s[0] + d[0], s[1] + d[1]]
+    }
+
     /// Whether cell `(x, y)` is free (outside the grid counts as not free).
     pub fn is_free(&self, x: i32, y: i32) -> bool {
         (0..GRID).contains(&x) && (0..GRID).contains(&y) && self.free[(y * GRID + x) as usize]
@@ -337,12 +348,12 @@ impl CouchMoving {
         self.world = world;
         self.couch = couch;
         let d = self.maze.dirs[0];
-        let s = self.maze.path[0];
+        let s = self.maze.start();
         // Long axis along the first walk; the legs on a random side (the dataset's random yaw sign).
         let legs = if flip { [d[1], -d[0]] } else { [-d[1], d[0]] };
         let th = (legs[1] as f32).atan2(legs[0] as f32);
         let t = self.cfg.thickness;
-        let centre = [s[0] as f32 + d[0] as f32 - t * legs[0] as f32, s[1] as f32 + d[1] as f32 - t * legs[1] as f32];
+        let centre = [s[0] as f32 - t * legs[0] as f32, s[1] as f32 - t * legs[1] as f32];
         let body = &mut self.world.bodies[self.couch];
         body.set_translation(Vector::new(centre[0], centre[1]), true);
         body.set_rotation(rapier2d::math::rotation_from_angle(th), true);
@@ -375,7 +386,7 @@ impl Env for CouchMoving {
                 self.visited = Some(k);
             }
         }
-        let goal = to_world([self.maze.goal[0] as f32, self.maze.goal[1] as f32]);
+        let goal = cell_to_world(self.maze.goal);
         let ([x, y], _) = self.pose();
         let raw = to_world([x, y]);
         self.solved |= ((raw[0] - goal[0]).powi(2) + (raw[1] - goal[1]).powi(2)).sqrt() < self.cfg.success_radius;
@@ -473,7 +484,7 @@ mod tests {
         assert!(turned < 0.5, "rotated by {turned} in a corridor");
         // In the first chamber the couch turns half a revolution.
         let ch = env.maze().chambers[0];
-        env.intervene(&Intervention::Place { body: "couch".into(), xy: to_world([ch[0] as f32, ch[1] as f32]) })
+        env.intervene(&Intervention::Place { body: "couch".into(), xy: cell_to_world(ch) })
             .unwrap();
         let (_, a) = env.pose();
         // 6 steps at 0.5 rad per step: about 172°.

@@ -2,7 +2,7 @@
 //! path through every corner (reference §2.2), in world units.
 
 use super::{PlanError, StateLayout, validate_points};
-use crate::env::couch::{GRID, Maze, UNIT, to_cell, to_world};
+use crate::env::couch::{GRID, Maze, UNIT, cell_to_world, to_cell};
 
 /// The high-level state: the couch's offset-corrected position.
 pub fn layout() -> StateLayout {
@@ -25,17 +25,11 @@ fn walk(from: [f32; 2], to: [f32; 2], out: &mut Vec<Vec<f32>>) -> Result<(), Pla
     Ok(())
 }
 
-fn cell_xy(c: [i32; 2]) -> [f32; 2] {
-    to_world([c[0] as f32, c[1] as f32])
-}
-
 /// The heuristic plan from `at` (world units): join the maze path at its nearest point and walk
 /// every remaining corner to the end. From the start, this is the reference's full path.
 pub fn heuristic(maze: &Maze, at: [f32; 2]) -> Result<Vec<Vec<f32>>, PlanError> {
-    let d0 = maze.dirs[0];
-    let first = [maze.path[0][0] + d0[0], maze.path[0][1] + d0[1]];
-    let mut corners = vec![cell_xy(first)];
-    corners.extend(maze.path[1..].iter().map(|&c| cell_xy(c)));
+    let mut corners = vec![cell_to_world(maze.start())];
+    corners.extend(maze.path[1..].iter().map(|&c| cell_to_world(c)));
     // The nearest point on the path polyline (the later one on ties), and the segment it lies on.
     let (mut best, mut seg, mut near) = (f32::INFINITY, 0, corners[0]);
     for i in 0..corners.len() - 1 {
@@ -88,11 +82,10 @@ mod tests {
     #[test]
     fn the_plan_walks_every_corner_in_one_cell_steps_through_free_cells() {
         let m = maze();
-        let d0 = m.dirs[0];
-        let start = cell_xy([m.path[0][0] + d0[0], m.path[0][1] + d0[1]]);
+        let start = cell_to_world(m.start());
         let plan = heuristic(&m, start).unwrap();
         assert_eq!(plan[0], start.to_vec());
-        assert_eq!(plan.last().unwrap(), &cell_xy(*m.path.last().unwrap()).to_vec());
+        assert_eq!(plan.last().unwrap(), &cell_to_world(*m.path.last().unwrap()).to_vec());
         for w in plan.windows(2) {
             let step = ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt();
             assert!(step <= UNIT * 1.001, "step {step}");
@@ -102,7 +95,7 @@ mod tests {
             assert!(m.is_free(c[0].round() as i32, c[1].round() as i32), "{p:?} is in a wall");
         }
         for &corner in &m.path[1..] {
-            let c = cell_xy(corner);
+            let c = cell_to_world(corner);
             assert!(plan.iter().any(|p| (p[0] - c[0]).abs() + (p[1] - c[1]).abs() < 1e-5));
         }
     }
@@ -110,12 +103,12 @@ mod tests {
     #[test]
     fn replanning_joins_the_path_ahead_and_sketches_refuse_walls() {
         let m = maze();
-        let mid = cell_xy(m.chambers[1]);
+        let mid = cell_to_world(m.chambers[1]);
         let plan = heuristic(&m, [mid[0] + 0.004, mid[1] + 0.004]).unwrap();
         assert!(plan.len() > 3);
-        assert_eq!(plan.last().unwrap(), &cell_xy(*m.path.last().unwrap()).to_vec());
+        assert_eq!(plan.last().unwrap(), &cell_to_world(*m.path.last().unwrap()).to_vec());
         let wall = (0..GRID).flat_map(|y| (0..GRID).map(move |x| [x, y])).find(|&[x, y]| m.is_wall(x, y)).unwrap();
-        let err = from_sketch(&m, &[mid, cell_xy(wall)]).unwrap_err();
+        let err = from_sketch(&m, &[mid, cell_to_world(wall)]).unwrap_err();
         assert_eq!(err, PlanError::InWall { index: 1 });
         assert!(err.to_string().contains("wall"));
         assert!(from_sketch(&m, &[mid, [mid[0] + 0.01, mid[1]]]).is_ok());
