@@ -7,9 +7,9 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use tr2_core::burn::tensor::Device;
-use tr2_core::controller::PolicyController;
+use tr2_core::controller::{Controller, PolicyController};
 use tr2_core::model::checkpoint::Checkpoint;
-use tr2_core::rollout::{EpisodeOptions, EpisodeReport, run_episode};
+use tr2_core::rollout::{EpisodeOptions, EpisodeReport, evaluate, run_episode};
 use tr2_core::task;
 use tr2_core::traj_env::{TrajConfig, TrajectoryEnv};
 use tr2_server::http::{AppState, app};
@@ -26,15 +26,15 @@ fn have(cmd: &str, arg: &str) -> bool {
     Command::new(cmd).arg(arg).output().is_ok_and(|o| o.status.success())
 }
 
-/// The native episode of the shipped checkpoint on `seed` (the same mean-action rollout the browser runs).
-fn policy_episode(seed: u64) -> EpisodeReport {
+/// The native episodes of the shipped checkpoint on seeds 0..128 (the same mean-action rollouts the browser runs).
+fn policy_episodes() -> Vec<EpisodeReport> {
     let device = Device::flex();
     let ck = Checkpoint::load(&root().join("static/models").join(POLICY), &device).unwrap();
     let m = ck.header.model.clone();
-    let traj = TrajConfig { k: m.k, prev_action: m.prev_action, early_success: true };
-    let mut env = TrajectoryEnv::new(task::make("box-pusher").unwrap(), traj);
-    let mut policy = PolicyController::new(ck.net, m, &device);
-    run_episode(&mut env, &mut policy, seed, &EpisodeOptions::default()).unwrap()
+    let make = |_: &TrajectoryEnv| -> Box<dyn Controller> {
+        Box::new(PolicyController::new(ck.net.clone(), m.clone(), &device))
+    };
+    evaluate("box-pusher", &TrajConfig::for_policy(&m), 128, 0, &EpisodeOptions::default(), &make).unwrap().1
 }
 
 #[test]
@@ -59,7 +59,7 @@ fn the_workbench_works_in_headless_chromium() {
     let mut oracle = env.task().oracle();
     let oracle_seed = 7;
     let oracle = run_episode(&mut env, oracle.as_mut(), oracle_seed, &EpisodeOptions::default()).unwrap();
-    let episodes: Vec<EpisodeReport> = (0..128).map(policy_episode).collect();
+    let episodes = policy_episodes();
     let solved = episodes.iter().find(|r| r.success).expect("the shipped checkpoint solves no seed in 0..128");
     let long = episodes.iter().find(|r| !r.success).expect("a full-length episode for timing");
 

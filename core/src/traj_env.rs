@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::env::{EnvError, Intervention, StepInfo, StepResult};
+use crate::model::ModelConfig;
 use crate::plan::{PlanConfig, PlanError, PlanTokens, ProcessedPlan};
 use crate::reward::{self, MatchState, RewardConfig};
 use crate::task::TaskEnv;
@@ -25,6 +26,13 @@ pub struct TrajConfig {
 impl Default for TrajConfig {
     fn default() -> Self {
         Self { k: 2, prev_action: false, early_success: false }
+    }
+}
+
+impl TrajConfig {
+    /// The frames a policy of `model` reads, with episodes stopping at the first success (evaluation).
+    pub fn for_policy(model: &ModelConfig) -> Self {
+        Self { k: model.k, prev_action: model.prev_action, early_success: true }
     }
 }
 

@@ -215,8 +215,7 @@ fn make_controller(kind: ControllerKind, env: &TrajectoryEnv, seed: u64) -> Box<
 /// Loads a checkpoint and checks it against the task it will run on.
 fn load_policy(path: &Path, task_id: &str) -> Result<Checkpoint> {
     let ck = Checkpoint::load(path, &crate::bench::device()).with_context(|| format!("loading {}", path.display()))?;
-    let t = task::make(task_id)?;
-    ck.check_layout(&t.spec().observation_names, &t.info().layout.names, t.spec().action.dim())?;
+    ck.check_task(task::make(task_id)?.as_ref())?;
     Ok(ck)
 }
 
@@ -402,14 +401,10 @@ fn rollout_one(
 ) -> Result<()> {
     let (mut env, mut controller, who) = match checkpoint {
         Some(path) => {
-            let device = crate::bench::device();
-            let ck = Checkpoint::load(path, &device).with_context(|| format!("loading {}", path.display()))?;
+            let ck = load_policy(path, task_id)?;
             let m = ck.header.model.clone();
-            let traj = TrajConfig { k: m.k, prev_action: m.prev_action, early_success: true };
-            let env = TrajectoryEnv::new(task::make(task_id)?, traj);
-            let t = env.task();
-            ck.check_layout(&t.spec().observation_names, &t.info().layout.names, t.spec().action.dim())?;
-            let policy: Box<dyn Controller> = Box::new(PolicyController::new(ck.net, m, &device));
+            let env = TrajectoryEnv::new(task::make(task_id)?, TrajConfig::for_policy(&m));
+            let policy: Box<dyn Controller> = Box::new(PolicyController::new(ck.net, m, &crate::bench::device()));
             (env, policy, path.display().to_string())
         }
         None => {
@@ -471,7 +466,7 @@ fn eval_checkpoints(
     for file in checkpoint_files(path)? {
         let ck = load_policy(&file, task_id)?;
         let m = ck.header.model.clone();
-        let traj = TrajConfig { k: m.k, prev_action: m.prev_action, early_success: true };
+        let traj = TrajConfig::for_policy(&m);
         let net = ck.net;
         let make = |_: &TrajectoryEnv| -> Box<dyn Controller> {
             Box::new(PolicyController::new(net.clone(), m.clone(), &device))

@@ -200,10 +200,8 @@ async fn rollout(
             Some(path) => {
                 let ck = Checkpoint::load(path, &crate::bench::device()).map_err(|e| unprocessable(&e))?;
                 let t = task::make(&req.task).map_err(ApiError::not_found)?;
-                ck.check_layout(&t.spec().observation_names, &t.info().layout.names, t.spec().action.dim())
-                    .map_err(|e| unprocessable(&e))?;
-                traj =
-                    TrajConfig { k: ck.header.model.k, prev_action: ck.header.model.prev_action, early_success: true };
+                ck.check_task(t.as_ref()).map_err(|e| unprocessable(&e))?;
+                traj = TrajConfig::for_policy(&ck.header.model);
                 Some(ck)
             }
             None => None,

@@ -350,8 +350,9 @@ impl Jobs {
         } else {
             let device = crate::bench::device();
             let ck = Checkpoint::load(&self.checkpoint_path(checkpoint)?, &device)?;
+            ck.check_task(tr2_core::task::make(task)?.as_ref())?;
             let m = ck.header.model.clone();
-            let traj = TrajConfig { k: m.k, prev_action: m.prev_action, early_success: true };
+            let traj = TrajConfig::for_policy(&m);
             let make = |_: &tr2_core::traj_env::TrajectoryEnv| -> Box<dyn tr2_core::controller::Controller> {
                 Box::new(PolicyController::new(ck.net.clone(), m.clone(), &device))
             };
@@ -397,8 +398,7 @@ fn read_job(dir: &Path) -> Option<JobInfo> {
 fn live_rollout(id: &str, epoch: usize, ck: &Checkpoint) -> Option<JobEvent> {
     let m = ck.header.model.clone();
     let device = crate::bench::device();
-    let traj = TrajConfig { k: m.k, prev_action: m.prev_action, early_success: true };
-    let mut player = Player::new(&ck.header.task, 0, traj).ok()?;
+    let mut player = Player::new(&ck.header.task, 0, TrajConfig::for_policy(&m)).ok()?;
     player.set_controller(Box::new(PolicyController::new(ck.net.clone(), m, &device)));
     let first = player.frame();
     let scene = player.scene();

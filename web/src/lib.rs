@@ -69,11 +69,9 @@ impl Player {
     pub fn load_checkpoint(&mut self, bytes: &[u8]) -> Result<(), JsError> {
         let device = Device::flex();
         let ck = Checkpoint::from_bytes(bytes, &device).map_err(js_err)?;
-        let t = task::make(&self.task).map_err(js_err)?;
-        ck.check_layout(&t.spec().observation_names, &t.info().layout.names, t.spec().action.dim()).map_err(js_err)?;
+        ck.check_task(task::make(&self.task).map_err(js_err)?.as_ref()).map_err(js_err)?;
         let m = ck.header.model.clone();
-        let traj = TrajConfig { k: m.k, prev_action: m.prev_action, early_success: true };
-        self.inner = CorePlayer::new(&self.task, self.seed, traj).map_err(js_err)?;
+        self.inner = CorePlayer::new(&self.task, self.seed, TrajConfig::for_policy(&m)).map_err(js_err)?;
         self.inner.set_auto_replan(self.auto.clone());
         self.inner.set_controller(Box::new(PolicyController::new(ck.net, m, &device).with_attention()));
         Ok(())

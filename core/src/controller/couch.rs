@@ -28,7 +28,15 @@ pub struct CouchOracle {
 
 impl Default for CouchOracle {
     fn default() -> Self {
-        Self { speed: 15.0, lookahead: 1.5, turn_gain: 2.0, turn_round: true, path: Vec::new(), progress: 0, plan_version: u64::MAX }
+        Self {
+            speed: 15.0,
+            lookahead: 1.5,
+            turn_gain: 2.0,
+            turn_round: true,
+            path: Vec::new(),
+            progress: 0,
+            plan_version: u64::MAX,
+        }
     }
 }
 

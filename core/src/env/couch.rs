@@ -484,8 +484,7 @@ mod tests {
         assert!(turned < 0.5, "rotated by {turned} in a corridor");
         // In the first chamber the couch turns half a revolution.
         let ch = env.maze().chambers[0];
-        env.intervene(&Intervention::Place { body: "couch".into(), xy: cell_to_world(ch) })
-            .unwrap();
+        env.intervene(&Intervention::Place { body: "couch".into(), xy: cell_to_world(ch) }).unwrap();
         let (_, a) = env.pose();
         // 6 steps at 0.5 rad per step: about 172°.
         for _ in 0..6 {

@@ -135,6 +135,11 @@ impl Checkpoint {
         Ok(Self { header, net })
     }
 
+    /// Checks the policy's expected layouts against `task`'s, before running it there.
+    pub fn check_task(&self, task: &dyn crate::task::TaskEnv) -> Result<(), CheckpointError> {
+        self.check_layout(&task.spec().observation_names, &task.info().layout.names, task.spec().action.dim())
+    }
+
     /// Checks the policy's expected layouts against an env's, before running it there.
     pub fn check_layout(
         &self,

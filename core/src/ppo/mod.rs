@@ -653,7 +653,7 @@ mod tests {
     use crate::rollout::{EpisodeOptions, evaluate};
 
     fn eval_return(net: &ActorCritic, cfg: &ModelConfig, device: &Device) -> f64 {
-        let traj = TrajConfig { k: cfg.k, prev_action: cfg.prev_action, early_success: true };
+        let traj = TrajConfig::for_policy(cfg);
         let make = |_: &TrajectoryEnv| -> Box<dyn Controller> {
             Box::new(PolicyController::new(net.clone(), cfg.clone(), device))
         };
