@@ -277,7 +277,7 @@ impl Jobs {
                 })
             }
         };
-        info.epoch = crate::train::read_metrics(&dir).map_or(0, |m| m.len());
+        info.epoch = crate::train::committed_epochs(&dir).unwrap_or(0);
         match outcome {
             Ok(()) if stop.load(Ordering::SeqCst) => info.status = JobStatus::Cancelled,
             Ok(()) => info.status = JobStatus::Done,
@@ -390,7 +390,8 @@ fn read_job(dir: &Path) -> Option<JobInfo> {
     if info.status == JobStatus::Running {
         info.status = JobStatus::Cancelled;
     }
-    info.epoch = crate::train::read_metrics(dir).map_or(info.epoch, |m| m.len());
+    // progress.json is the commit point, and tiny: listing jobs never parses their metrics.
+    info.epoch = crate::train::committed_epochs(dir).unwrap_or(info.epoch);
     Some(info)
 }
 

@@ -197,6 +197,12 @@ fn append(path: &Path, line: &str) -> Result<()> {
     Ok(())
 }
 
+/// Epochs a run folder has committed (its `progress.json`), if it holds a run.
+pub fn committed_epochs(dir: &Path) -> Option<usize> {
+    let progress: Progress = serde_json::from_slice(&std::fs::read(dir.join("progress.json")).ok()?).ok()?;
+    Some(progress.epoch)
+}
+
 /// Reads a run's `metrics.jsonl` (committed epochs only).
 pub fn read_metrics(dir: &Path) -> Result<Vec<EpochMetrics>> {
     let text = std::fs::read_to_string(dir.join("metrics.jsonl")).context("no metrics.jsonl")?;
