@@ -216,6 +216,44 @@ struct Buffer {
     traj: Vec<math::Trajectory>,
 }
 
+/// The model inputs of a minibatch: each distinct plan once, the samples grouped by it.
+struct Minibatch {
+    plans: PlanBatch,
+    input: StepInput,
+    actions: Tensor<2>,
+}
+
+impl Buffer {
+    /// Gathers samples `idx` into model inputs, numbering their plans in order of first appearance.
+    fn minibatch(&self, idx: &[usize], plans: &[Vec<Vec<f32>>], m: &ModelConfig, device: &Device) -> Minibatch {
+        let mut local: Vec<usize> = Vec::new();
+        let mut remap = std::collections::HashMap::new();
+        let plan_of: Vec<usize> = idx
+            .iter()
+            .map(|&s| {
+                *remap.entry(self.plan_id[s]).or_insert_with(|| {
+                    local.push(self.plan_id[s]);
+                    local.len() - 1
+                })
+            })
+            .collect();
+        let rows = |v: &[f32], w: usize| -> Vec<f32> {
+            idx.iter().flat_map(|&s| v[s * w..(s + 1) * w].iter().copied()).collect()
+        };
+        let inp = Inputs {
+            frames: rows(&self.frames, m.k * m.frame_dim()),
+            mask: idx.iter().flat_map(|&s| self.mask[s * m.k..(s + 1) * m.k].iter().copied()).collect(),
+            flat: if self.flat.is_empty() { Vec::new() } else { rows(&self.flat, m.flat_dim) },
+        };
+        let refs: Vec<&[Vec<f32>]> = local.iter().map(|&u| plans[u].as_slice()).collect();
+        Minibatch {
+            plans: PlanBatch::new(&refs, 0, device),
+            input: step_input(m, inp, plan_of, device),
+            actions: tensor2(rows(&self.actions, m.act_dim), idx.len(), m.act_dim, device),
+        }
+    }
+}
+
 /// A PPO run in memory: networks, optimiser state and counters.
 pub struct Trainer {
     cfg: TrainConfig,
@@ -463,7 +501,6 @@ impl Trainer {
         let mut cursor = 0;
         let per_pass = total.div_ceil(p.minibatch);
         let (mut pl, mut vl, mut kl, mut cf, mut count) = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0usize);
-        let fd = m.k * m.frame_dim();
         'passes: for _ in 0..p.passes {
             for _ in 0..per_pass {
                 // Consecutive slices of one permutation; re-permute when a slice would overrun.
@@ -473,38 +510,8 @@ impl Trainer {
                 }
                 let idx = &order[cursor..cursor + p.minibatch];
                 cursor += p.minibatch;
-                let mut local: Vec<usize> = Vec::new();
-                let mut remap = std::collections::HashMap::new();
-                let plan_of: Vec<usize> = idx
-                    .iter()
-                    .map(|&s| {
-                        *remap.entry(buf.plan_id[s]).or_insert_with(|| {
-                            local.push(buf.plan_id[s]);
-                            local.len() - 1
-                        })
-                    })
-                    .collect();
-                let inp = Inputs {
-                    frames: idx.iter().flat_map(|&s| buf.frames[s * fd..(s + 1) * fd].iter().copied()).collect(),
-                    mask: idx.iter().flat_map(|&s| buf.mask[s * m.k..(s + 1) * m.k].iter().copied()).collect(),
-                    flat: if buf.flat.is_empty() {
-                        Vec::new()
-                    } else {
-                        idx.iter()
-                            .flat_map(|&s| buf.flat[s * m.flat_dim..(s + 1) * m.flat_dim].iter().copied())
-                            .collect()
-                    },
-                };
-                let refs: Vec<&[Vec<f32>]> = local.iter().map(|&u| plans[u].as_slice()).collect();
-                let plan_batch = PlanBatch::new(&refs, 0, &self.device);
-                let input = step_input(&m, inp, plan_of, &self.device);
+                let Minibatch { plans: plan_batch, input, actions } = buf.minibatch(idx, plans, &m, &self.device);
                 let b = idx.len();
-                let actions = tensor2(
-                    idx.iter().flat_map(|&s| buf.actions[s * m.act_dim..(s + 1) * m.act_dim].iter().copied()).collect(),
-                    b,
-                    m.act_dim,
-                    &self.device,
-                );
                 let vec1 = |v: Vec<f32>| Tensor::<1>::from_data(TensorData::new(v, [b]), &self.device);
                 let logp_old_h: Vec<f32> = idx.iter().map(|&s| buf.logp[s]).collect();
                 let logp_old = vec1(logp_old_h.clone());
@@ -694,37 +701,12 @@ mod tests {
         let cfg = TrainConfig { task: "box-pusher".into(), seed: 5, model: ModelConfig::box_pusher(Arch::Gpt2), ppo };
         let mut trainer = Trainer::new(cfg.clone(), &device).unwrap();
         let (buf, plans, _) = trainer.collect().unwrap();
-        let m = &cfg.model;
-        let fd = m.k * m.frame_dim();
         let idx: Vec<usize> = (0..buf.logp.len()).step_by(7).collect();
-        let mut local: Vec<usize> = Vec::new();
-        let plan_of: Vec<usize> = idx
-            .iter()
-            .map(|&s| match local.iter().position(|&u| u == buf.plan_id[s]) {
-                Some(p) => p,
-                None => {
-                    local.push(buf.plan_id[s]);
-                    local.len() - 1
-                }
-            })
-            .collect();
-        assert!(local.len() > 4, "the epoch spans several plans per env");
-        let inp = Inputs {
-            frames: idx.iter().flat_map(|&s| buf.frames[s * fd..(s + 1) * fd].iter().copied()).collect(),
-            mask: idx.iter().flat_map(|&s| buf.mask[s * m.k..(s + 1) * m.k].iter().copied()).collect(),
-            flat: Vec::new(),
-        };
-        let refs: Vec<&[Vec<f32>]> = local.iter().map(|&u| plans[u].as_slice()).collect();
+        let distinct: std::collections::HashSet<usize> = idx.iter().map(|&s| buf.plan_id[s]).collect();
+        assert!(distinct.len() > 4, "the epoch spans several plans per env");
+        let batch = buf.minibatch(&idx, &plans, &cfg.model, &trainer.device);
         let net = &trainer.net;
-        let input = step_input(m, inp, plan_of, &trainer.device);
-        let actions = tensor2(
-            idx.iter().flat_map(|&s| buf.actions[s * m.act_dim..(s + 1) * m.act_dim].iter().copied()).collect(),
-            idx.len(),
-            m.act_dim,
-            &trainer.device,
-        );
-        let logp =
-            host(net.log_prob(net.actor_mean(&PlanBatch::new(&refs, 0, &trainer.device), &input), actions).inner());
+        let logp = host(net.log_prob(net.actor_mean(&batch.plans, &batch.input), batch.actions).inner());
         for (j, &s) in idx.iter().enumerate() {
             assert!((logp[j] - buf.logp[s]).abs() < 1e-4, "sample {s}: {} vs {}", logp[j], buf.logp[s]);
         }
