@@ -5,7 +5,7 @@ use rand::RngExt;
 use rapier2d::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{BoxSpace, Env, EnvError, EnvSpec, Intervention, StepInfo, StepResult, checked_action};
+use super::{BoxSpace, Env, EnvError, EnvSpec, Intervention, StepResult, checked_action};
 
 /// Physical constants and sampling ranges of Box Pusher (defaults follow the reference).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -197,13 +197,7 @@ impl Env for BoxPusher {
         let (task, success_now) = self.task_reward();
         // Once solved, the episode counts as solved (reference: "once done it stays done").
         self.solved |= success_now;
-        Ok(StepResult {
-            obs: self.observe(),
-            reward: task,
-            terminated: false,
-            truncated: false,
-            info: StepInfo { success: self.solved, terms: vec![("task", task)] },
-        })
+        Ok(StepResult::task(self.observe(), task, self.solved))
     }
 }
 

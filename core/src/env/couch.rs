@@ -11,7 +11,7 @@ use rand::RngExt;
 use rapier2d::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{BoxSpace, Env, EnvError, EnvSpec, Intervention, StepInfo, StepResult, checked_action};
+use super::{BoxSpace, Env, EnvError, EnvSpec, Intervention, StepResult, checked_action};
 
 /// Cells per side of the grid (the reference's dataset world size).
 pub const GRID: i32 = 200;
@@ -391,13 +391,7 @@ impl Env for CouchMoving {
         let raw = to_world([x, y]);
         self.solved |= ((raw[0] - goal[0]).powi(2) + (raw[1] - goal[1]).powi(2)).sqrt() < self.cfg.success_radius;
         let task = self.orientation_reward();
-        Ok(StepResult {
-            obs: self.observe(),
-            reward: task,
-            terminated: false,
-            truncated: false,
-            info: StepInfo { success: self.solved, terms: vec![("task", task)] },
-        })
+        Ok(StepResult::task(self.observe(), task, self.solved))
     }
 }
 

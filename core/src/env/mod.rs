@@ -83,6 +83,20 @@ pub struct StepResult {
     pub info: StepInfo,
 }
 
+impl StepResult {
+    /// A physics env's step: its task reward as the only term; only wrappers (the time limit,
+    /// early success) end episodes.
+    pub fn task(obs: Vec<f32>, reward: f32, success: bool) -> Self {
+        Self {
+            obs,
+            reward,
+            terminated: false,
+            truncated: false,
+            info: StepInfo { success, terms: vec![("task", reward)] },
+        }
+    }
+}
+
 /// Why a step was refused.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum EnvError {
