@@ -419,7 +419,7 @@ $("sketch-clear").onclick = () => { st.strokes = []; updatePreview(); newEpisode
 $("heuristic").onclick = () => { st.strokes = []; updatePreview(); newEpisode(); };
 $("play").onclick = () => {
   if (st.replay) { if (st.view === st.frames.length - 1) st.view = 0; setPlaying(!st.playing); return; }
-  if (st.view !== null) { st.frames = st.frames.slice(0, st.frames.length); st.view = null; }
+  st.view = null; // back to the live end after scrubbing
   if (current()?.frame.done) return;
   setPlaying(!st.playing);
 };
