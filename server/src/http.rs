@@ -231,10 +231,6 @@ async fn rollout(
     .map(Json)
 }
 
-fn models_dir(state: &AppState) -> PathBuf {
-    state.static_dir.join("models")
-}
-
 fn list_checkpoints(dir: &Path, root: &Path, out: &mut Vec<Value>) {
     let Ok(entries) = std::fs::read_dir(dir) else { return };
     let mut entries: Vec<_> = entries.filter_map(Result::ok).map(|e| e.path()).collect();
@@ -254,7 +250,7 @@ fn list_checkpoints(dir: &Path, root: &Path, out: &mut Vec<Value>) {
 }
 
 async fn checkpoints(State(state): State<Arc<AppState>>) -> ApiResult<Json<Value>> {
-    let dir = models_dir(&state);
+    let dir = state.jobs.models_dir().to_path_buf();
     let runs = state.jobs.runs_dir().to_path_buf();
     let rows = tokio::task::spawn_blocking(move || {
         let mut rows = Vec::new();

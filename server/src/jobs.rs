@@ -158,6 +158,11 @@ impl Jobs {
         }
     }
 
+    /// The folder of shipped checkpoints.
+    pub fn models_dir(&self) -> &Path {
+        &self.models_dir
+    }
+
     /// The folder of runs.
     pub fn runs_dir(&self) -> &Path {
         &self.runs_dir
