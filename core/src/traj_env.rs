@@ -160,7 +160,7 @@ impl TrajectoryEnv {
         self.obs = self.task.reset(seed);
         let raw = self.task.plan((seed % 4) as usize)?;
         self.plans_made = 0;
-        self.install_plan(&raw)?;
+        self.install_plan(&raw, true)?;
         self.over = false;
         Ok(self.observe())
     }
@@ -170,7 +170,7 @@ impl TrajectoryEnv {
         self.obs = self.task.reset(seed);
         let raw = self.task.plan_from_sketch(sketch)?;
         self.plans_made = 0;
-        self.install_plan(&raw)?;
+        self.install_plan(&raw, true)?;
         self.over = false;
         Ok(self.observe())
     }
@@ -178,7 +178,7 @@ impl TrajectoryEnv {
     /// Re-plans from f(current low-level state) with the heuristic; the matcher and frame window restart.
     pub fn replan(&mut self, variant: usize) -> Result<TrajObs, PlanError> {
         let raw = self.task.plan(variant)?;
-        self.install_plan(&raw)?;
+        self.install_plan(&raw, true)?;
         Ok(self.observe())
     }
 
@@ -197,15 +197,15 @@ impl TrajectoryEnv {
 
     /// Replaces the plan with `raw` high-level states (validated; the old plan stays on error).
     pub fn set_plan(&mut self, raw: &[Vec<f32>]) -> Result<TrajObs, PlanError> {
-        self.install_plan(raw)?;
+        self.install_plan(raw, true)?;
         Ok(self.observe())
     }
 
-    fn install_plan(&mut self, raw: &[Vec<f32>]) -> Result<(), PlanError> {
+    fn install_plan(&mut self, raw: &[Vec<f32>], counts: bool) -> Result<(), PlanError> {
         let info = self.task.info();
         self.plan = ProcessedPlan::new(raw, &info.layout, &self.plan_cfg)?;
         self.plan_version += 1;
-        self.plans_made += 1;
+        self.plans_made += usize::from(counts);
         self.matcher = MatchState::default();
         self.unmatched = 0;
         // Matching runs on reset too, so the first step's progress is measured from here.
@@ -263,6 +263,15 @@ impl TrajectoryEnv {
         self.push_frame();
         let terms = reward::trajectory_reward(&outcome, &self.matcher, self.plan.full.len(), task_reward, &self.reward);
         let success = inner.info.success;
+        let plan_end = self.plan.full[self.plan.full.len() - 1].clone();
+        if !success && self.task.advance_part(&plan_end) {
+            // The next part of a multi-part build: a fresh plan for the next block, from here.
+            // It is part of the same plan, so it does not count as a re-plan.
+            let raw = self.task.plan(0).map_err(|e| EnvError::NextPart(e.to_string()))?;
+            self.obs = self.task.observe();
+            self.install_plan(&raw, false).map_err(|e| EnvError::NextPart(e.to_string()))?;
+            obs = self.obs.clone();
+        }
         let terminated = inner.terminated || (self.cfg.early_success && success);
         let result = StepResult {
             obs,

@@ -4,10 +4,12 @@
 mod box_pusher;
 mod couch;
 mod policy;
+mod stack;
 
 pub use box_pusher::BoxPusherOracle;
 pub use couch::CouchOracle;
 pub use policy::PolicyController;
+pub use stack::StackOracle;
 
 use rand::RngExt;
 

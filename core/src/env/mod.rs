@@ -6,6 +6,7 @@
 mod box_pusher;
 pub mod check;
 pub mod couch;
+pub mod stack;
 mod time_limit;
 
 pub use box_pusher::{BoxPusher, BoxPusherConfig, BoxPusherLayout};
@@ -122,6 +123,9 @@ pub enum EnvError {
         /// The movable bodies, comma-separated.
         known: String,
     },
+    /// The plan for the next part of a multi-part build could not be made.
+    #[error("the next part's plan failed: {0}")]
+    NextPart(String),
     /// An intervention held NaN or an infinity.
     #[error("intervention holds a non-finite value")]
     NonFiniteIntervention,

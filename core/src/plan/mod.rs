@@ -4,6 +4,7 @@
 pub mod box_pusher;
 pub mod couch;
 mod process;
+pub mod stack;
 
 pub use process::{PlanConfig, PlanTokens, ProcessedPlan, resample, subsample};
 

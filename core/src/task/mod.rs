@@ -9,6 +9,10 @@ use crate::env::{BoxPusher, BoxPusherConfig, Env, EnvError, EnvSpec, Interventio
 use crate::plan::{self, PlanConfig, PlanError, StateLayout, box_pusher::AxisOrder};
 use crate::reward::RewardConfig;
 
+pub mod stack;
+
+pub use stack::{Build, StackTask};
+
 /// Static facts about a task: what it is and the defaults its plans and reward use.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct TaskInfo {
@@ -62,6 +66,12 @@ pub trait TaskEnv: Env {
     /// Fills observation features that depend on the plan and the matcher (Couch's local path
     /// direction); most tasks have none.
     fn plan_features(&self, _obs: &mut [f32], _plan: &[Vec<f32>], _closest: usize) {}
+    /// Called after each step with the plan's last state: a task built in parts (Block Stacking)
+    /// moves on to its next part when this one is done, and returns true so that the wrapper
+    /// installs the next part's plan. Single-part tasks never do.
+    fn advance_part(&mut self, _plan_end: &[f32]) -> bool {
+        false
+    }
     /// The concrete task, for controllers written for it (oracles).
     fn as_any(&self) -> &dyn std::any::Any;
 }
@@ -89,6 +99,12 @@ pub fn task_ids() -> Vec<&'static str> {
         "couch-long-4",
         "couch-long-5",
         "couch-long-6",
+        "stack-train",
+        "stack-tower-4",
+        "stack-tower-5",
+        "stack-tower-6",
+        "stack-pyramid-3",
+        "stack-pyramid-4",
     ]
 }
 
@@ -96,6 +112,9 @@ pub fn task_ids() -> Vec<&'static str> {
 pub fn make(id: &str) -> Result<Box<dyn TaskEnv>, TaskError> {
     if let Some((long, n)) = parse_couch(id) {
         return Ok(Box::new(CouchTask::new(n, long)));
+    }
+    if let Some(build) = parse_stack(id) {
+        return Ok(Box::new(StackTask::new(build)));
     }
     match id {
         "box-pusher" => Ok(Box::new(BoxPusherTask::new(false))),
@@ -115,6 +134,21 @@ fn parse_couch(id: &str) -> Option<(bool, usize)> {
     };
     let n: usize = n.parse().ok()?;
     (1..=MAX_CORNERS).contains(&n).then_some((long, n))
+}
+
+/// `stack-train`, `stack-tower-N` (1 ≤ N ≤ 16) and `stack-pyramid-N` (1 ≤ N ≤ 5).
+fn parse_stack(id: &str) -> Option<Build> {
+    let rest = id.strip_prefix("stack-")?;
+    if rest == "train" {
+        return Some(Build::Train);
+    }
+    let (kind, n) = rest.split_once('-')?;
+    let n: usize = n.parse().ok()?;
+    match kind {
+        "tower" if (1..=stack::MAX_BLOCKS).contains(&n) => Some(Build::Tower(n)),
+        "pyramid" if (1..=5).contains(&n) => Some(Build::Pyramid(n)),
+        _ => None,
+    }
 }
 
 /// Box Pusher (train) and Box Pusher w/ Obstacles (test) as tasks.
@@ -165,17 +199,24 @@ impl BoxPusherTask {
     }
 }
 
-impl Env for BoxPusherTask {
-    fn spec(&self) -> &EnvSpec {
-        self.env.spec()
-    }
-    fn reset(&mut self, seed: u64) -> Vec<f32> {
-        self.env.reset(seed)
-    }
-    fn step(&mut self, action: &[f32]) -> Result<StepResult, EnvError> {
-        self.env.step(action)
-    }
+/// Implements [`Env`] for a task struct by forwarding to its `env: TimeLimit<_>` field.
+macro_rules! forward_env {
+    ($task:ty) => {
+        impl Env for $task {
+            fn spec(&self) -> &EnvSpec {
+                self.env.spec()
+            }
+            fn reset(&mut self, seed: u64) -> Vec<f32> {
+                self.env.reset(seed)
+            }
+            fn step(&mut self, action: &[f32]) -> Result<StepResult, EnvError> {
+                self.env.step(action)
+            }
+        }
+    };
 }
+
+forward_env!(BoxPusherTask);
 
 impl TaskEnv for BoxPusherTask {
     fn info(&self) -> &TaskInfo {
@@ -281,17 +322,7 @@ impl CouchTask {
     }
 }
 
-impl Env for CouchTask {
-    fn spec(&self) -> &EnvSpec {
-        self.env.spec()
-    }
-    fn reset(&mut self, seed: u64) -> Vec<f32> {
-        self.env.reset(seed)
-    }
-    fn step(&mut self, action: &[f32]) -> Result<StepResult, EnvError> {
-        self.env.step(action)
-    }
-}
+forward_env!(CouchTask);
 
 impl TaskEnv for CouchTask {
     fn info(&self) -> &TaskInfo {

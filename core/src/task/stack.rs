@@ -1,0 +1,442 @@
+//! Block Stacking tasks (reference §2.3): the training pick-and-place onto a
+//! tower of 0–2 blocks, and the test builds (towers, pyramids, custom layouts)
+//! done one block at a time, one plan part per block.
+
+use rand::RngExt;
+
+use super::{TaskEnv, TaskInfo};
+use crate::controller::{Controller, StackOracle};
+use crate::env::stack::{Stack, StackConfig, StackLayout, dist3};
+use crate::env::{Env, EnvError, EnvSpec, Intervention, StepResult, TimeLimit};
+use crate::plan::stack::{self as stack_plan, Heights};
+use crate::plan::{PlanConfig, PlanError};
+use crate::reward::RewardConfig;
+
+/// Where the hand starts and each plan part ends (the arm's rest pose, clear of every goal).
+pub const HOME: [f32; 3] = [-0.25, 0.0, 0.3];
+/// Most blocks a build may have.
+pub const MAX_BLOCKS: usize = 16;
+/// Control steps allowed per block in the test builds.
+pub const STEPS_PER_BLOCK: usize = 150;
+
+/// What is to be built.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Build {
+    /// One block onto a tower of 0–2 at a random spot (training).
+    Train,
+    /// A tower of N blocks.
+    Tower(usize),
+    /// A pyramid with N blocks in its bottom row (3 → 3-2-1).
+    Pyramid(usize),
+    /// Goal centres given by a person, built in the given order.
+    Custom(Vec<[f32; 3]>),
+}
+
+impl Build {
+    fn blocks(&self) -> usize {
+        match self {
+            Self::Train => 1,
+            Self::Tower(n) => *n,
+            Self::Pyramid(n) => n * (n + 1) / 2,
+            Self::Custom(goals) => goals.len(),
+        }
+    }
+}
+
+/// Why a custom layout was refused.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum LayoutError {
+    /// No goals.
+    #[error("a layout needs at least one goal")]
+    Empty,
+    /// Too many goals.
+    #[error("a layout may have at most {MAX_BLOCKS} goals (got {0})")]
+    TooMany(usize),
+    /// A goal outside the build area or below the table.
+    #[error("goal {0} must be finite, within 0.3 m of the table centre and at least one half-block high")]
+    Outside(usize),
+}
+
+/// Checks a person's goal layout.
+pub fn check_layout(goals: &[[f32; 3]]) -> Result<(), LayoutError> {
+    if goals.is_empty() {
+        return Err(LayoutError::Empty);
+    }
+    if goals.len() > MAX_BLOCKS {
+        return Err(LayoutError::TooMany(goals.len()));
+    }
+    for (i, g) in goals.iter().enumerate() {
+        let ok =
+            g.iter().all(|v| v.is_finite()) && g[0].abs() <= 0.3 && g[1].abs() <= 0.3 && (0.02..=0.6).contains(&g[2]);
+        if !ok {
+            return Err(LayoutError::Outside(i));
+        }
+    }
+    Ok(())
+}
+
+/// A stacking task: the physics env, its build and the plan heights of the episode.
+pub struct StackTask {
+    env: TimeLimit<Stack>,
+    info: TaskInfo,
+    build: Build,
+    heights: Heights,
+    /// Block indices to knock back to the spawn area right after they are placed.
+    knocks: Vec<usize>,
+    knocks_wanted: usize,
+    rng: crate::Rng,
+}
+
+impl StackTask {
+    /// The task for `build`.
+    pub fn new(build: Build) -> Self {
+        let cfg = StackConfig::default();
+        let (id, description, max_steps) = match &build {
+            Build::Train => (
+                "stack-train".to_string(),
+                "Pick one block and place it on a tower of 0–2 (training task)".to_string(),
+                200,
+            ),
+            Build::Tower(n) => (
+                format!("stack-tower-{n}"),
+                format!("Build a tower of {n} blocks, one block at a time"),
+                STEPS_PER_BLOCK * n,
+            ),
+            Build::Pyramid(n) => {
+                let rows: Vec<String> = (1..=*n).rev().map(|r| r.to_string()).collect();
+                (
+                    format!("stack-pyramid-{n}"),
+                    format!("Build a {} pyramid", rows.join("-")),
+                    STEPS_PER_BLOCK * build.blocks(),
+                )
+            }
+            Build::Custom(goals) => (
+                "stack-custom".to_string(),
+                format!("Build a custom layout of {} blocks", goals.len()),
+                STEPS_PER_BLOCK * goals.len(),
+            ),
+        };
+        let info = TaskInfo {
+            id,
+            description,
+            max_steps,
+            layout: stack_plan::layout(cfg.table_half),
+            plan: PlanConfig { epsilon: 0.04, stride: 2, max_len: 55 },
+            reward: RewardConfig {
+                eps_agent: 0.03,
+                eps_world: 0.03,
+                max_skip: 15,
+                w: 30.0,
+                end_bonus: 10.0,
+                end_window: 1,
+                task_weight: 0.2,
+            },
+            sub_goal_ahead: 10,
+            goal_dim: 3,
+        };
+        Self {
+            env: TimeLimit::new(Stack::new(cfg), max_steps),
+            info,
+            build,
+            heights: Heights::test(),
+            knocks: Vec::new(),
+            knocks_wanted: 0,
+            rng: crate::rng(0),
+        }
+    }
+
+    /// The underlying physics env.
+    pub fn env(&self) -> &Stack {
+        self.env.inner()
+    }
+
+    /// Knocks `k` already-placed blocks back to the spawn area in later episodes, each right after
+    /// it is placed (the reference's interventions; the blocks are drawn from the episode seed).
+    pub fn set_knocks(&mut self, k: usize) {
+        self.knocks_wanted = k;
+    }
+
+    /// Knocks still to come in this episode.
+    pub fn knocks_left(&self) -> usize {
+        self.knocks.len()
+    }
+
+    fn sample(&mut self, seed: u64) -> StackLayout {
+        let mut rng = crate::rng(seed);
+        let mut u = |lo: f32, hi: f32| rng.random_range(lo..=hi);
+        let z = |i: usize| (2 * i + 1) as f32 * 0.02;
+        match &self.build {
+            Build::Train => {
+                let prebuilt = u(0.0, 2.999) as usize;
+                let base = [-0.56f32, 0.0];
+                let from_base = |p: [f32; 2]| ((p[0] - base[0]).powi(2) + (p[1] - base[1]).powi(2)).sqrt();
+                let goal = loop {
+                    let p = [u(-0.2, 0.22), u(-0.25, 0.25)];
+                    if (0.45..=0.5).contains(&from_base(p)) {
+                        break p;
+                    }
+                };
+                let spawn = loop {
+                    let p = [u(-0.2, 0.22), u(-0.25, 0.25)];
+                    let d = ((p[0] - goal[0]).powi(2) + (p[1] - goal[1]).powi(2)).sqrt();
+                    if (0.35..=0.72).contains(&from_base(p)) && d >= 0.12 {
+                        break p;
+                    }
+                };
+                let hand: [f32; 3] = std::array::from_fn(|i| HOME[i] + u(-0.07, 0.07));
+                self.heights = Heights::train(u(0.0, 0.32), u(0.0, 0.16));
+                let goals = (0..=prebuilt).map(|i| [goal[0], goal[1], z(i)]).collect();
+                let mut spawns = vec![[0.0; 3]; prebuilt];
+                spawns.push([spawn[0], spawn[1], 0.02]);
+                StackLayout { hand, goals, spawns, prebuilt }
+            }
+            build => {
+                let (origin, goals, spawn_y): ([f32; 2], Vec<[f32; 3]>, [f32; 2]) = match build {
+                    Build::Tower(n) => {
+                        let o = [u(0.06, 0.09), u(0.04, 0.06)];
+                        (o, (0..*n).map(|i| [o[0], o[1], z(i)]).collect(), [-0.14, 0.05])
+                    }
+                    Build::Pyramid(h) => {
+                        let (ylo, yhi) = match h {
+                            0..=3 => (-0.02, 0.06),
+                            4 => (-0.02, 0.04),
+                            _ => (-0.01, 0.03),
+                        };
+                        let o = [u(0.06, 0.08), u(ylo, yhi)];
+                        let (t, gap) = (0.02f32, 0.009f32);
+                        let mut goals = Vec::new();
+                        for i in 0..*h {
+                            let n = h - i;
+                            for j in 0..n {
+                                let y = (n as f32 - 1.0 - 2.0 * j as f32) * t - gap * (j as f32 + i as f32 / 2.0);
+                                goals.push([o[0], o[1] + y, z(i)]);
+                            }
+                        }
+                        (o, goals, [-0.12, 0.02])
+                    }
+                    Build::Custom(goals) => ([goals[0][0], goals[0][1]], goals.clone(), [-0.14, 0.05]),
+                    Build::Train => unreachable!(),
+                };
+                let spawns = goals
+                    .iter()
+                    .map(|_| {
+                        loop {
+                            let p = [-0.02 + 0.02 * u(0.0, 1.0), spawn_y[0] + spawn_y[1] * u(0.0, 1.0)];
+                            if ((p[0] - origin[0]).powi(2) + (p[1] - origin[1]).powi(2)).sqrt() >= 0.1202 {
+                                break [p[0], p[1], 0.02];
+                            }
+                        }
+                    })
+                    .collect();
+                self.heights = Heights::test();
+                StackLayout { hand: HOME, goals, spawns, prebuilt: 0 }
+            }
+        }
+    }
+
+    fn tolerance(&self) -> f32 {
+        if self.build == Build::Train { 0.02 } else { 0.025 }
+    }
+}
+
+impl Env for StackTask {
+    fn spec(&self) -> &EnvSpec {
+        self.env.spec()
+    }
+    fn reset(&mut self, seed: u64) -> Vec<f32> {
+        let layout = self.sample(seed);
+        let n = layout.blocks();
+        // Knocks come from their own stream, so the layout of a seed is the same with and without them.
+        self.rng = crate::rng(seed ^ 0x6b6e_6f63_6b73);
+        let mut knocks: Vec<usize> = (0..self.knocks_wanted).map(|_| self.rng.random_range(0..n)).collect();
+        knocks.sort_unstable();
+        self.knocks = knocks;
+        let tolerance = self.tolerance();
+        self.env.reset(seed);
+        self.env.inner_mut().reset_to(&layout, tolerance)
+    }
+    fn step(&mut self, action: &[f32]) -> Result<StepResult, EnvError> {
+        self.env.step(action)
+    }
+}
+
+impl TaskEnv for StackTask {
+    fn info(&self) -> &TaskInfo {
+        &self.info
+    }
+    fn high_level_state(&self) -> Vec<f32> {
+        let e = self.env();
+        let (h, b) = (e.hand(), e.block(e.current()));
+        vec![h[0], h[1], h[2], b[0], b[1], b[2]]
+    }
+    fn goal(&self) -> Vec<f32> {
+        let e = self.env();
+        e.layout().goals[e.current()].to_vec()
+    }
+    fn plan(&self, _variant: usize) -> Result<Vec<Vec<f32>>, PlanError> {
+        let e = self.env();
+        let c = e.current();
+        Ok(stack_plan::pick_place(e.hand(), e.block(c), e.layout().goals[c], HOME, &self.heights))
+    }
+    fn plan_from_sketch(&self, _sketch: &[[f32; 2]]) -> Result<Vec<Vec<f32>>, PlanError> {
+        Err(PlanError::Settings("Block Stacking sketches are 3-D: use plan_from_sketch_3d".into()))
+    }
+    fn scene(&self) -> serde_json::Value {
+        let e = self.env();
+        let cfg = e.config();
+        let mut scene = self.scene_dynamic();
+        scene["half"] = cfg.half.into();
+        scene["table_half"] = cfg.table_half.into();
+        scene["goals"] = serde_json::json!(e.layout().goals);
+        scene["finger_drop"] = cfg.finger_drop.into();
+        scene["finger_half"] = serde_json::json!(cfg.finger_half);
+        scene
+    }
+    fn scene_dynamic(&self) -> serde_json::Value {
+        let e = self.env();
+        let blocks: Vec<serde_json::Value> =
+            (0..e.active()).map(|i| serde_json::json!({ "at": e.block(i), "rotation": e.block_rotation(i) })).collect();
+        serde_json::json!({
+            "kind": "stack",
+            "hand": e.hand(),
+            "openings": e.openings(),
+            "blocks": blocks,
+            "current": e.current(),
+            "agent": e.hand(),
+        })
+    }
+    fn oracle(&self) -> Box<dyn Controller> {
+        Box::new(StackOracle::default())
+    }
+    fn steps(&self) -> usize {
+        self.env.steps()
+    }
+    fn set_max_steps(&mut self, max_steps: usize) {
+        self.env.set_max_steps(max_steps);
+    }
+    fn observe(&self) -> Vec<f32> {
+        self.env().observe()
+    }
+    fn intervene(&mut self, iv: &Intervention) -> Result<(), EnvError> {
+        iv.check()?;
+        let e = self.env.inner_mut();
+        let i = match iv.body().strip_prefix("block") {
+            Some(n) if n.parse::<usize>().is_ok_and(|i| i < e.active()) => n.parse::<usize>().unwrap_or(0),
+            _ => {
+                let known: Vec<String> = (0..e.active()).map(|i| format!("block{i}")).collect();
+                return Err(EnvError::UnknownBody { name: iv.body().into(), known: known.join(", ") });
+            }
+        };
+        match iv {
+            Intervention::Place { xy, .. } => e.place_block(i, [xy[0], xy[1], 0.02]),
+            Intervention::Impulse { impulse, .. } => e.push_block(i, [impulse[0], impulse[1], 0.0]),
+        }
+        Ok(())
+    }
+    fn advance_part(&mut self, plan_end: &[f32]) -> bool {
+        let e = self.env.inner_mut();
+        let c = e.current();
+        let (h, b) = (e.hand(), e.block(c));
+        let near = dist3(h, [plan_end[0], plan_end[1], plan_end[2]]) < 0.05
+            && dist3(b, [plan_end[3], plan_end[4], plan_end[5]]) < 0.05;
+        if !near || e.grasping(c) {
+            return false;
+        }
+        if self.knocks.first() == Some(&c) && e.at_goal(c) {
+            // The reference's intervention: the block just placed goes back to the spawn area.
+            self.knocks.remove(0);
+            let at = [
+                -0.02 + 0.04 * self.rng.random_range(0.0..1.0f32),
+                -0.11 + 0.04 * self.rng.random_range(0.0..1.0f32),
+                0.02,
+            ];
+            e.place_block(c, at);
+            return false;
+        }
+        e.advance()
+    }
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::controller::Controller;
+    use crate::env::check::check_env;
+    use crate::rollout::{EpisodeOptions, evaluate};
+    use crate::task;
+    use crate::traj_env::{TrajConfig, TrajectoryEnv};
+
+    #[test]
+    fn the_stacking_tasks_pass_check_env() {
+        for id in ["stack-train", "stack-tower-2", "stack-pyramid-2"] {
+            let mut t = task::make(id).unwrap();
+            let max = t.info().max_steps;
+            check_env(t.as_mut(), 3, max + 1).unwrap_or_else(|e| panic!("{id}: {e}"));
+        }
+    }
+
+    #[test]
+    fn layouts_follow_the_reference() {
+        let mut t = StackTask::new(Build::Pyramid(3));
+        t.reset(5);
+        let l = t.env().layout().clone();
+        assert_eq!(l.blocks(), 6);
+        assert_eq!(l.goals.iter().filter(|g| (g[2] - 0.02).abs() < 1e-6).count(), 3);
+        assert_eq!(t.env().active(), 1, "only one block is on the table at first");
+        let mut t = StackTask::new(Build::Train);
+        for seed in 0..20 {
+            t.reset(seed);
+            let l = t.env().layout();
+            let g = l.goals[l.prebuilt];
+            assert!((g[2] - (2 * l.prebuilt + 1) as f32 * 0.02).abs() < 1e-6);
+            assert!(dist3(l.spawns[l.prebuilt], [g[0], g[1], 0.02]) >= 0.12);
+        }
+        assert!(check_layout(&[[0.0, 0.0, 0.02], [0.0, 0.0, f32::NAN]]) == Err(LayoutError::Outside(1)));
+        assert!(check_layout(&[]) == Err(LayoutError::Empty));
+    }
+
+    fn oracle_rate(id: &str, episodes: usize) -> f64 {
+        let traj = TrajConfig { early_success: true, ..Default::default() };
+        let (report, _) =
+            evaluate(id, &traj, episodes, 0, &EpisodeOptions::default(), &|env| env.task().oracle()).unwrap();
+        report.success_rate
+    }
+
+    #[test]
+    fn the_oracle_stacks() {
+        let rate = oracle_rate("stack-train", 16);
+        assert!(rate >= 0.9, "stack-train oracle {rate}");
+        let rate = oracle_rate("stack-tower-3", 4);
+        assert!(rate >= 0.75, "stack-tower-3 oracle {rate}");
+    }
+
+    #[test]
+    fn parts_switch_when_a_block_is_placed() {
+        let mut env = TrajectoryEnv::new(task::make("stack-tower-2").unwrap(), TrajConfig::default());
+        let mut oracle = StackOracle::default();
+        let mut obs = env.reset(1).unwrap();
+        let first = obs.plan_version;
+        let mut switched_at = None;
+        for t in 0..300 {
+            let a = oracle.act(&env, &obs);
+            let (next, r) = env.step(&a).unwrap();
+            if next.plan_version != first && switched_at.is_none() {
+                switched_at = Some(t);
+                let task = env.task().as_any().downcast_ref::<StackTask>().unwrap();
+                assert_eq!(task.env().active(), 2);
+                assert_eq!(task.env().current(), 1);
+                assert!(task.env().at_goal(0));
+                assert_eq!(next.frame_mask.iter().filter(|m| **m).count(), 1, "old frames are masked");
+                assert_eq!(env.plans_made(), 1, "a part is not a re-plan");
+            }
+            obs = next;
+            if r.terminated || r.truncated {
+                break;
+            }
+        }
+        assert!(switched_at.is_some(), "the second part never started");
+    }
+}
