@@ -31,6 +31,8 @@ pub struct EpisodeOptions {
     pub stride: Option<usize>,
     /// Plan resampling ε override; `None` keeps the task's.
     pub epsilon: Option<f32>,
+    /// Knock this many placed blocks off during each episode (Block Stacking; 0 elsewhere).
+    pub interventions: usize,
 }
 
 impl Default for EpisodeOptions {
@@ -43,6 +45,7 @@ impl Default for EpisodeOptions {
             max_steps: None,
             stride: None,
             epsilon: None,
+            interventions: 0,
         }
     }
 }
@@ -77,6 +80,9 @@ pub enum RolloutError {
     /// The env refused a step (e.g. a controller returned a bad action).
     #[error("env: {0}")]
     Env(#[from] EnvError),
+    /// The task does not support what the options asked for.
+    #[error("{0}")]
+    Unsupported(String),
 }
 
 /// SHA-256 over every observation, action and reward bit of an episode, in step order:
@@ -124,6 +130,9 @@ pub fn run_episode(
     plan_cfg.stride = opts.stride.unwrap_or(plan_cfg.stride);
     plan_cfg.epsilon = opts.epsilon.unwrap_or(plan_cfg.epsilon);
     env.set_plan_config(plan_cfg);
+    if !env.task_mut().set_interventions(opts.interventions) && opts.interventions > 0 {
+        return Err(RolloutError::Unsupported(format!("{} has no scripted interventions", env.task().info().id)));
+    }
     let mut obs = env.reset(seed)?;
     let mut digest = EpisodeDigest::new(&obs.obs);
     let (mut ret, mut steps, mut since_plan) = (0.0f32, 0usize, 0usize);
@@ -133,7 +142,8 @@ pub fn run_episode(
         digest.step(&action, &next.obs, r.reward);
         ret += r.reward;
         steps += 1;
-        since_plan += 1;
+        // A new part of a multi-part build restarts the re-plan timeout.
+        since_plan = if next.plan_version == obs.plan_version { since_plan + 1 } else { 0 };
         obs = next;
         if r.terminated || r.truncated || (opts.stop_on_success && r.info.success) {
             break r.info.success;

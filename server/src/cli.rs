@@ -154,6 +154,9 @@ struct EpisodeArgs {
     /// Plan resampling ε override, world units (defaults to the task's).
     #[arg(long)]
     epsilon: Option<f32>,
+    /// Knock K placed blocks off per episode (Block Stacking), each right after it is placed.
+    #[arg(long, default_value_t = 0)]
+    interventions: usize,
 }
 
 impl EpisodeArgs {
@@ -166,6 +169,7 @@ impl EpisodeArgs {
             max_steps: self.max_steps,
             stride: self.stride,
             epsilon: self.epsilon,
+            interventions: self.interventions,
         }
     }
 }

@@ -72,6 +72,11 @@ pub trait TaskEnv: Env {
     fn advance_part(&mut self, _plan_end: &[f32]) -> bool {
         false
     }
+    /// Schedules `k` scripted interventions per episode from the next reset on; returns whether
+    /// the task has any (Block Stacking knocks placed blocks off).
+    fn set_interventions(&mut self, _k: usize) -> bool {
+        false
+    }
     /// The concrete task, for controllers written for it (oracles).
     fn as_any(&self) -> &dyn std::any::Any;
 }

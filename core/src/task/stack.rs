@@ -150,12 +150,6 @@ impl StackTask {
         self.env.inner()
     }
 
-    /// Knocks `k` already-placed blocks back to the spawn area in later episodes, each right after
-    /// it is placed (the reference's interventions; the blocks are drawn from the episode seed).
-    pub fn set_knocks(&mut self, k: usize) {
-        self.knocks_wanted = k;
-    }
-
     /// Knocks still to come in this episode.
     pub fn knocks_left(&self) -> usize {
         self.knocks.len()
@@ -248,7 +242,11 @@ impl Env for StackTask {
         let n = layout.blocks();
         // Knocks come from their own stream, so the layout of a seed is the same with and without them.
         self.rng = crate::rng(seed ^ 0x6b6e_6f63_6b73);
-        let mut knocks: Vec<usize> = (0..self.knocks_wanted).map(|_| self.rng.random_range(0..n)).collect();
+        // Only a block with another one after it can be knocked off: placing the last one ends the episode.
+        let knockable = n - layout.prebuilt - 1;
+        let mut knocks: Vec<usize> = (0..if knockable > 0 { self.knocks_wanted } else { 0 })
+            .map(|_| layout.prebuilt + self.rng.random_range(0..knockable))
+            .collect();
         knocks.sort_unstable();
         self.knocks = knocks;
         let tolerance = self.tolerance();
@@ -355,6 +353,13 @@ impl TaskEnv for StackTask {
         }
         e.advance()
     }
+    /// Knocks `k` placed blocks back to the spawn area per episode, each right after it is placed
+    /// (the reference's interventions; which blocks is drawn from the episode seed, among all but
+    /// the last block).
+    fn set_interventions(&mut self, k: usize) -> bool {
+        self.knocks_wanted = k;
+        true
+    }
     fn as_any(&self) -> &dyn std::any::Any {
         self
     }
@@ -438,5 +443,29 @@ mod tests {
             }
         }
         assert!(switched_at.is_some(), "the second part never started");
+    }
+
+    #[test]
+    fn knocks_happen_and_replanning_follows_them() {
+        use crate::rollout::run_episode;
+        let traj = TrajConfig { early_success: true, ..Default::default() };
+        let run = |k: usize, replan: bool| {
+            let mut env = TrajectoryEnv::new(task::make("stack-tower-3").unwrap(), traj.clone());
+            let mut oracle = StackOracle::default();
+            let opts = EpisodeOptions { interventions: k, replan, max_plans: 8, ..Default::default() };
+            let report = run_episode(&mut env, &mut oracle, 4, &opts).unwrap();
+            let left = env.task().as_any().downcast_ref::<StackTask>().unwrap().knocks_left();
+            (report, left)
+        };
+        let (plain, _) = run(0, false);
+        let (knocked, left) = run(2, false);
+        assert_eq!(left, 0, "both knocks happened");
+        assert_eq!(knocked.plans, 1);
+        assert!(knocked.steps > plain.steps + 40, "rebuilding knocked blocks takes time: {plain:?} {knocked:?}");
+        let (replanned, _) = run(2, true);
+        assert!(replanned.success, "{replanned:?}");
+        assert_eq!(replanned.plans, 3, "one new plan per knock: {replanned:?}");
+        let opts = EpisodeOptions { interventions: 1, ..Default::default() };
+        assert!(evaluate("box-pusher", &traj, 1, 0, &opts, &|env| env.task().oracle()).is_err());
     }
 }
