@@ -92,6 +92,9 @@ pub enum TaskError {
         /// The registered ids, comma-separated.
         known: String,
     },
+    /// A custom Block Stacking layout was malformed.
+    #[error("bad layout: {0}")]
+    Layout(String),
 }
 
 /// The ids of all registered tasks.
@@ -119,7 +122,7 @@ pub fn make(id: &str) -> Result<Box<dyn TaskEnv>, TaskError> {
         return Ok(Box::new(CouchTask::new(n, long)));
     }
     if let Some(build) = parse_stack(id) {
-        return Ok(Box::new(StackTask::new(build)));
+        return Ok(Box::new(StackTask::new(build?)));
     }
     match id {
         "box-pusher" => Ok(Box::new(BoxPusherTask::new(false))),
@@ -141,17 +144,24 @@ fn parse_couch(id: &str) -> Option<(bool, usize)> {
     (1..=MAX_CORNERS).contains(&n).then_some((long, n))
 }
 
-/// `stack-train`, `stack-tower-N` (1 ≤ N ≤ 16) and `stack-pyramid-N` (1 ≤ N ≤ 5).
-fn parse_stack(id: &str) -> Option<Build> {
+/// `stack-train`, `stack-tower-N` (1 ≤ N ≤ 16), `stack-pyramid-N` (1 ≤ N ≤ 5), and
+/// `stack-custom:[[x, y, z], …]` (goal centres, built in order).
+fn parse_stack(id: &str) -> Option<Result<Build, TaskError>> {
     let rest = id.strip_prefix("stack-")?;
     if rest == "train" {
-        return Some(Build::Train);
+        return Some(Ok(Build::Train));
+    }
+    if let Some(json) = rest.strip_prefix("custom:") {
+        let goals = serde_json::from_str::<Vec<[f32; 3]>>(json)
+            .map_err(|e| TaskError::Layout(format!("a custom layout is a JSON list of [x, y, z] goals: {e}")))
+            .and_then(|g| stack::check_layout(&g).map(|()| g).map_err(|e| TaskError::Layout(e.to_string())));
+        return Some(goals.map(Build::Custom));
     }
     let (kind, n) = rest.split_once('-')?;
     let n: usize = n.parse().ok()?;
     match kind {
-        "tower" if (1..=stack::MAX_BLOCKS).contains(&n) => Some(Build::Tower(n)),
-        "pyramid" if (1..=5).contains(&n) => Some(Build::Pyramid(n)),
+        "tower" if (1..=stack::MAX_BLOCKS).contains(&n) => Some(Ok(Build::Tower(n))),
+        "pyramid" if (1..=5).contains(&n) => Some(Ok(Build::Pyramid(n))),
         _ => None,
     }
 }
@@ -465,8 +475,8 @@ mod tests {
                 let last = plan.last().unwrap();
                 let goal = task.goal();
                 if task.info().layout.has_world() {
-                    // Box Pusher: the last state's box sits exactly on the goal.
-                    assert_eq!(&last[2..], goal.as_slice());
+                    // Box Pusher and Block Stacking: the last state's object sits exactly on the goal.
+                    assert_eq!(&last[task.info().layout.agent_dims..], goal.as_slice());
                 } else {
                     // Couch: the path ends one cell past the goal.
                     let d = ((last[0] - goal[0]).powi(2) + (last[1] - goal[1]).powi(2)).sqrt();

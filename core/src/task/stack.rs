@@ -111,7 +111,7 @@ impl StackTask {
                 )
             }
             Build::Custom(goals) => (
-                "stack-custom".to_string(),
+                format!("stack-custom:{}", serde_json::to_string(goals).unwrap_or_default()),
                 format!("Build a custom layout of {} blocks", goals.len()),
                 STEPS_PER_BLOCK * goals.len(),
             ),
@@ -467,5 +467,49 @@ mod tests {
         assert_eq!(replanned.plans, 3, "one new plan per knock: {replanned:?}");
         let opts = EpisodeOptions { interventions: 1, ..Default::default() };
         assert!(evaluate("box-pusher", &traj, 1, 0, &opts, &|env| env.task().oracle()).is_err());
+    }
+
+    #[test]
+    fn custom_layouts_are_tasks() {
+        let id = "stack-custom:[[0.07,0.0,0.02],[0.07,0.09,0.02],[0.07,0.045,0.06]]";
+        let mut t = task::make(id).unwrap();
+        t.reset(0);
+        assert_eq!(t.info().max_steps, 3 * STEPS_PER_BLOCK);
+        // The id names the task again (the UI and the server pass it around).
+        assert!(task::make(&t.info().id).is_ok());
+        for bad in ["stack-custom:[]", "stack-custom:[[0,0]]", "stack-custom:[[5,0,0.02]]", "stack-custom:nope"] {
+            let err = task::make(bad).err().unwrap();
+            assert!(matches!(err, task::TaskError::Layout(_)), "{bad}: {err}");
+        }
+        let traj = TrajConfig { early_success: true, ..Default::default() };
+        let (r, _) = evaluate(id, &traj, 2, 0, &EpisodeOptions::default(), &|env| env.task().oracle()).unwrap();
+        assert_eq!(r.successes, 2, "the oracle builds a small arch");
+    }
+
+    /// Seed 7 of `stack-tower-2`, a fixed action pattern, 100 steps: the SHA-256 of every
+    /// observation bit. A change here means the physics or the env changed; update it knowingly.
+    const GOLDEN_STACK: &str = "cadac311980bd83f8b25336a9acd12927257ccd67f8942e20c07c856234b9bc5";
+
+    #[test]
+    fn golden_digest() {
+        use sha2::{Digest, Sha256};
+        let mut task = task::make("stack-tower-2").unwrap();
+        let mut h = Sha256::new();
+        for x in task.reset(7) {
+            h.update(x.to_bits().to_le_bytes());
+        }
+        for t in 0..100 {
+            let a = [
+                (t % 13) as f32 / 6.0 - 1.0,
+                (t % 7) as f32 / 3.0 - 1.0,
+                (t % 5) as f32 / 2.0 - 1.0,
+                (t % 3) as f32 - 1.0,
+            ];
+            for x in task.step(&a).unwrap().obs {
+                h.update(x.to_bits().to_le_bytes());
+            }
+        }
+        let got: String = h.finalize().iter().map(|b| format!("{b:02x}")).collect();
+        assert_eq!(got, GOLDEN_STACK);
     }
 }
