@@ -5,6 +5,7 @@
 
 import init, { Player, dream } from "/pkg/tr2_web.js";
 import uPlot from "./vendor/uplot/uPlot.esm.js";
+import { StackView } from "./stack3d.js";
 
 const $ = (id) => document.getElementById(id);
 const world = $("world");
@@ -12,7 +13,9 @@ const ctx = world.getContext("2d");
 
 const AUTO_REPLAN = { on_final: true, lost_for: 15, timeout: null, max_plans: 16 };
 const NO_REPLAN = { on_final: false, lost_for: null, timeout: null, max_plans: 16 };
-const STEPS_PER_SECOND = 100; // 1× is real time: Box Pusher's physics step is 0.01 s
+// 1× is real time: Box Pusher's control step is 0.01 s, Couch's and Block Stacking's 0.05 s.
+const stepsPerSecond = () => (scene()?.kind === "box-pusher" || !scene() ? 100 : 20);
+let view3d = null; // created on the first Block Stacking episode (WebGL)
 
 const st = {
   ready: false,
@@ -37,6 +40,9 @@ const st = {
   charts: [],
   chartData: null,
   live: null,
+  layoutMode: false,
+  layout: [], // goal centres clicked on the table
+  knock: null,
 };
 
 function showError(msg) { $("error").textContent = msg || ""; }
@@ -133,7 +139,7 @@ function tick(now) {
   if (st.lastRaf !== null && st.playing) st.frameMs.push(now - st.lastRaf);
   st.lastRaf = now;
   if (st.playing) {
-    st.acc += Number($("speed").value) * STEPS_PER_SECOND / 60;
+    st.acc += Number($("speed").value) * stepsPerSecond() / 60;
     if (st.replay) {
       while (st.acc >= 1) { st.acc -= 1; st.view = Math.min((st.view ?? 0) + 1, st.frames.length - 1); }
       if (st.view === st.frames.length - 1) setPlaying(false);
@@ -255,6 +261,15 @@ function render() {
   ctx.clearRect(0, 0, world.width, world.height);
   if (!cur) return;
   const f = cur.frame;
+  const is3d = f.scene.kind === "stack";
+  world.classList.toggle("hidden", is3d);
+  $("world3d").classList.toggle("hidden", !is3d);
+  $("stack-tools").classList.toggle("hidden", !is3d);
+  $("traj-export").classList.toggle("hidden", !is3d);
+  if (is3d) {
+    render3d(cur);
+    return;
+  }
   drawScene(ctx, world, f.scene);
   const agentPath = f.plan.map((p) => [p[0], p[1]]);
   polyline(ctx, world, agentPath, "rgba(47, 111, 223, 0.55)", 2);
@@ -279,6 +294,19 @@ function render() {
   if (f.success) {
     ctx.fillStyle = "#1f9d55"; ctx.font = "bold 18px system-ui"; ctx.fillText("success", 12, 26);
   }
+  renderStats(cur);
+  renderAttention(att);
+  renderTimeline();
+}
+
+function render3d(cur) {
+  const f = cur.frame;
+  if (!view3d) view3d = new StackView($("world3d"));
+  if (view3d.staticOf !== st.staticScene) { view3d.setStatic(st.staticScene); view3d.staticOf = st.staticScene; }
+  const att = attentionVector(cur.attention);
+  const shown = st.layoutMode ? { ...f, scene: { ...f.scene }, plan: [], tokens: [] } : f;
+  view3d.update(shown, att, heat);
+  if (st.layoutMode) view3d.showLayout(st.layout, st.staticScene.half);
   renderStats(cur);
   renderAttention(att);
   renderTimeline();
@@ -395,6 +423,90 @@ window.addEventListener("mouseup", async () => {
   }
   st.drag = null;
 });
+
+// Block Stacking: drag a block to push it (an impulse along the drag on the table), click the
+// table to place custom goals; any other drag orbits the camera.
+const KNOCK_PER_METRE = 1.0; // N·s of impulse per metre dragged (a 0.1 kg block)
+const KNOCK_MAX = 0.2;
+$("world3d").addEventListener("pointerdown", (e) => {
+  if (!view3d || !st.ready) return;
+  if (st.layoutMode) {
+    const p = view3d.tablePoint(e);
+    if (!p) return;
+    // A click on (or near) a placed goal stacks the new goal on top of it.
+    const h = st.staticScene.half;
+    const below = st.layout.filter((g) => Math.hypot(g[0] - p[0], g[1] - p[1]) < 1.2 * h);
+    const top = below.reduce((z, g) => Math.max(z, g[2]), -h);
+    const at = below.length ? below.find((g) => g[2] === top) : [p[0], p[1]];
+    st.layout.push([at[0], at[1], top + 2 * h]);
+    $("layout-build").disabled = false; $("layout-clear").disabled = false;
+    render();
+    return;
+  }
+  const block = view3d.pickBlock(e);
+  if (block === null || !st.player || st.replay) return;
+  view3d.controls.enabled = false;
+  st.knock = { block, from: view3d.tablePoint(e) };
+});
+window.addEventListener("pointerup", (e) => {
+  if (!st.knock) return;
+  const { block, from } = st.knock;
+  st.knock = null;
+  view3d.controls.enabled = true;
+  const to = view3d.tablePoint(e);
+  if (!from || !to) return;
+  let ix = (to[0] - from[0]) * KNOCK_PER_METRE, iy = (to[1] - from[1]) * KNOCK_PER_METRE;
+  const n = Math.hypot(ix, iy);
+  if (n > KNOCK_MAX) { ix *= KNOCK_MAX / n; iy *= KNOCK_MAX / n; }
+  try {
+    const frame = full(JSON.parse(st.player.intervene(JSON.stringify({ kind: "impulse", body: `block${block}`, impulse: [ix, iy] }))));
+    st.frames[st.frames.length - 1] = { frame, attention: current()?.attention ?? null };
+    st.view = null;
+    render();
+  } catch (err) { showError(String(err.message || err)); }
+});
+$("layout-toggle").onclick = () => {
+  st.layoutMode = !st.layoutMode;
+  $("layout-toggle").classList.toggle("on", st.layoutMode);
+  $("layout-note").textContent = st.layoutMode
+    ? "Click the table to place goals (a click on a goal stacks on it), then Build it."
+    : "Drag a block with the mouse to push it off; the policy re-plans and rebuilds. Drag elsewhere to orbit the camera.";
+  render();
+};
+$("layout-clear").onclick = () => { st.layout = []; $("layout-build").disabled = true; $("layout-clear").disabled = true; render(); };
+$("layout-build").onclick = async () => {
+  if (st.layout.length === 0) return;
+  const id = `stack-custom:${JSON.stringify(st.layout.map((g) => g.map((v) => Math.round(v * 1000) / 1000)))}`;
+  let opt = [...$("task").options].find((o) => o.value.startsWith("stack-custom:"));
+  if (!opt) { opt = document.createElement("option"); $("task").appendChild(opt); }
+  opt.value = id; opt.textContent = `stack-custom (${st.layout.length} blocks)`;
+  $("task").value = id;
+  st.layoutMode = false; $("layout-toggle").classList.remove("on");
+  await newEpisode();
+};
+
+// The executable trajectory: hand position and gripper width per control step (paper App. A),
+// the form a real arm could replay.
+function executable() {
+  return st.frames.map((r) => ({
+    step: r.frame.step, hand: r.frame.scene.hand, gripper_width: r.frame.scene.openings[0] + r.frame.scene.openings[1],
+  }));
+}
+function download(name, text, type) {
+  const a = document.createElement("a");
+  a.href = URL.createObjectURL(new Blob([text], { type }));
+  a.download = name;
+  a.click();
+  URL.revokeObjectURL(a.href);
+}
+$("export-csv").onclick = () => {
+  const rows = executable().map((r) => [r.step, ...r.hand, r.gripper_width].map((v) => +v.toFixed(5)).join(","));
+  download(`${$("task").value.split(":")[0]}-seed${$("seed").value}-trajectory.csv`, ["step,hand_x,hand_y,hand_z,gripper_width", ...rows].join("\n") + "\n", "text/csv");
+};
+$("export-traj-json").onclick = () => {
+  const doc = { format: "tr2-executable-trajectory", version: 1, task: $("task").value, seed: Number($("seed").value), dt: 0.05, steps: executable() };
+  download(`${$("task").value.split(":")[0]}-seed${$("seed").value}-trajectory.json`, JSON.stringify(doc), "application/json");
+};
 
 function scrub(e) {
   const c = $("timeline"); const r = c.getBoundingClientRect();
@@ -565,6 +677,12 @@ function drawLive() {
   const c = $("live"); const g = c.getContext("2d");
   const ev = st.live;
   if (!ev) return;
+  if (ev.scene.kind === "stack") {
+    g.clearRect(0, 0, c.width, c.height);
+    g.fillStyle = "#1d2330"; g.font = "12px system-ui";
+    g.fillText(`epoch ${ev.epoch} · ${ev.success ? "success" : "no success"} — open it in the player (3-D)`, 8, c.height - 8);
+    return;
+  }
   const i = Math.min(ev.t, ev.states.length - 1);
   const s = { ...ev.scene, agent: ev.states[i].slice(0, 2), box: ev.states[i].slice(2, 4) };
   drawScene(g, c, s);
@@ -663,8 +781,12 @@ window.tr2 = {
       attentionInk: inked, stepMs: st.stepMs, prefillMs: st.prefillMs, frameMs: st.frameMs, digest: st.player?.digest() ?? null,
       chartPoints: st.chartData ? st.chartData[0].length : 0, selectedJob: st.selectedJob,
       box: cur?.scene.box, agent: cur?.scene.agent, goal: cur?.scene.goal, error: $("error").textContent,
+      task: $("task").value, blocks: cur?.scene.blocks, current: cur?.scene.current, hand: cur?.scene.hand,
+      goals: st.staticScene?.goals, layout: st.layout, executable: cur?.scene.kind === "stack" ? executable().length : 0,
     };
   },
+  // Canvas pixels of a world point in the 3-D view (Block Stacking).
+  toPixels: (xyz) => view3d?.toPixels(xyz) ?? null,
   loadEpisode,
 };
 

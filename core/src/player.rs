@@ -167,7 +167,7 @@ impl Player {
         let a = &self.auto;
         a.enabled()
             && self.env.plans_made() < a.max_plans
-            && ((a.on_final && self.env.plan_done() && !success)
+            && ((a.on_final && (self.env.plan_done() || self.env.plan_stale()) && !success)
                 || a.timeout.is_some_and(|t| self.since_plan >= t)
                 || a.lost_for.is_some_and(|m| self.env.unmatched_steps() >= m))
     }

@@ -148,7 +148,7 @@ pub fn run_episode(
         if r.terminated || r.truncated || (opts.stop_on_success && r.info.success) {
             break r.info.success;
         }
-        let stuck = env.plan_done() && !r.info.success;
+        let stuck = (env.plan_done() || env.plan_stale()) && !r.info.success;
         if opts.replan && env.plans_made() < opts.max_plans && (stuck || since_plan >= opts.replan_after) {
             obs = env.replan(seed as usize % 4)?;
             since_plan = 0;

@@ -58,6 +58,8 @@ pub struct TrajectoryEnv {
     plan: ProcessedPlan,
     plan_version: u64,
     plans_made: usize,
+    /// The task's part when the plan was made (see [`TaskEnv::part`]).
+    planned_part: usize,
     matcher: MatchState,
     /// Consecutive steps on which no plan state matched.
     unmatched: usize,
@@ -86,6 +88,7 @@ impl TrajectoryEnv {
             plan: placeholder,
             plan_version: 0,
             plans_made: 0,
+            planned_part: 0,
             matcher: MatchState::default(),
             unmatched: 0,
             frames: vec![0.0; k * frame_dim],
@@ -206,6 +209,7 @@ impl TrajectoryEnv {
         self.plan = ProcessedPlan::new(raw, &info.layout, &self.plan_cfg)?;
         self.plan_version += 1;
         self.plans_made += usize::from(counts);
+        self.planned_part = self.task.part();
         self.matcher = MatchState::default();
         self.unmatched = 0;
         // Matching runs on reset too, so the first step's progress is measured from here.
@@ -290,6 +294,12 @@ impl TrajectoryEnv {
     /// The plan tokens padded to `max_len`, with mask and timestep ids.
     pub fn plan_tokens(&self) -> PlanTokens {
         self.plan.padded(self.task.info().plan.max_len)
+    }
+
+    /// Whether the task moved to another part than the plan was made for (a block knocked off
+    /// the tower becomes the current one again): a re-plan trigger.
+    pub fn plan_stale(&self) -> bool {
+        self.task.part() != self.planned_part
     }
 
     /// Whether the last plan state was matched on the last step (a re-plan trigger).

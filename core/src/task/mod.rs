@@ -72,6 +72,11 @@ pub trait TaskEnv: Env {
     fn advance_part(&mut self, _plan_end: &[f32]) -> bool {
         false
     }
+    /// Which part of a multi-part build is under way (Block Stacking: the block being worked
+    /// on); a plan made for another part is stale. Always 0 for single-part tasks.
+    fn part(&self) -> usize {
+        0
+    }
     /// Schedules `k` scripted interventions per episode from the next reset on; returns whether
     /// the task has any (Block Stacking knocks placed blocks off).
     fn set_interventions(&mut self, _k: usize) -> bool {

@@ -353,6 +353,9 @@ impl TaskEnv for StackTask {
         }
         e.advance()
     }
+    fn part(&self) -> usize {
+        self.env().current()
+    }
     /// Knocks `k` placed blocks back to the spawn area per episode, each right after it is placed
     /// (the reference's interventions; which blocks is drawn from the episode seed, among all but
     /// the last block).
