@@ -431,14 +431,14 @@ const KNOCK_MAX = 0.2;
 $("world3d").addEventListener("pointerdown", (e) => {
   if (!view3d || !st.ready) return;
   if (st.layoutMode) {
-    const p = view3d.tablePoint(e);
-    if (!p) return;
-    // A click on (or near) a placed goal stacks the new goal on top of it.
+    // A click on a placed goal stacks the new goal on top of that column; elsewhere it sits on the table.
     const h = st.staticScene.half;
-    const below = st.layout.filter((g) => Math.hypot(g[0] - p[0], g[1] - p[1]) < 1.2 * h);
-    const top = below.reduce((z, g) => Math.max(z, g[2]), -h);
-    const at = below.length ? below.find((g) => g[2] === top) : [p[0], p[1]];
-    st.layout.push([at[0], at[1], top + 2 * h]);
+    const hit = view3d.pickLayout(e);
+    const p = hit !== null ? st.layout[hit] : view3d.tablePoint(e);
+    if (!p) return;
+    const column = hit === null ? [] : st.layout.filter((g) => Math.hypot(g[0] - p[0], g[1] - p[1]) < 1e-6);
+    const top = column.reduce((z, g) => Math.max(z, g[2]), -h);
+    st.layout.push([p[0], p[1], top + 2 * h]);
     $("layout-build").disabled = false; $("layout-clear").disabled = false;
     render();
     return;
@@ -745,7 +745,14 @@ async function start() {
       const o = document.createElement("option"); o.value = p; o.textContent = p; $("preset").appendChild(o);
     }
     const params = new URLSearchParams(location.search);
-    if (params.get("task")) $("task").value = params.get("task");
+    const wanted = params.get("task");
+    if (wanted) {
+      // Any id the registry builds may be asked for (stack-tower-9, a custom layout), not only the listed ones.
+      if (![...$("task").options].some((o) => o.value === wanted)) {
+        const o = document.createElement("option"); o.value = wanted; o.textContent = wanted.split(":")[0]; $("task").appendChild(o);
+      }
+      $("task").value = wanted;
+    }
     if (params.get("seed")) $("seed").value = params.get("seed");
     await loadCheckpointList();
     if (params.get("controller")) $("controller").value = params.get("controller");

@@ -119,12 +119,22 @@ export class StackView {
   // Goals a person is placing (custom layout mode), as purple outlines.
   showLayout(goals, half) {
     const box = new THREE.BoxGeometry(2 * half, 2 * half, 2 * half);
-    for (const g of goals) {
+    this.layoutMeshes = goals.map((g, i) => {
       const e = new THREE.LineSegments(new THREE.EdgesGeometry(box), new THREE.LineBasicMaterial({ color: 0x8e44ad }));
+      const m = new THREE.Mesh(box, new THREE.MeshBasicMaterial({ color: 0x8e44ad, transparent: true, opacity: 0.15 }));
       e.position.set(...g);
-      this.dynamic.add(e);
-    }
+      m.position.set(...g);
+      m.userData.goal = i;
+      this.dynamic.add(e, m);
+      return m;
+    });
     this.draw();
+  }
+
+  // The placed goal under the mouse (custom layout mode), or null.
+  pickLayout(e) {
+    const hit = this.ray(e).intersectObjects(this.layoutMeshes || [])[0];
+    return hit ? hit.object.userData.goal : null;
   }
 
   draw() { this.renderer.render(this.scene, this.camera); }

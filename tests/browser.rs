@@ -37,14 +37,17 @@ fn policy_episodes() -> Vec<EpisodeReport> {
     evaluate("box-pusher", &TrajConfig::for_policy(&m), 128, 0, &EpisodeOptions::default(), &make).unwrap().1
 }
 
-#[test]
-fn the_workbench_works_in_headless_chromium() {
+/// The browser tests run one at a time: two Chromiums on two cores would skew the timings.
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+/// Chromium, node and the e2e packages, or `None` to skip (never under `CI=true`); builds the wasm player.
+fn browser_setup() -> Option<(String, PathBuf, PathBuf)> {
     let ci = std::env::var("CI").is_ok_and(|v| v == "true");
     let chromium = std::env::var("CHROMIUM").unwrap_or_else(|_| "/usr/bin/chromium".into());
     if !(have(&chromium, "--version") && have("node", "--version") && have("npm", "--version")) {
         assert!(!ci, "CI=true but {chromium}, node or npm is missing (.ci/run installs them)");
         eprintln!("skipping: needs {chromium}, node and npm");
-        return;
+        return None;
     }
     let e2e = root().join("tests/e2e");
     if !e2e.join("node_modules/playwright-core").is_dir() {
@@ -53,6 +56,49 @@ fn the_workbench_works_in_headless_chromium() {
     }
     let pkg = webbuild::pkg_dir(&root());
     webbuild::build(&root(), &pkg).expect("building the wasm player");
+    Some((chromium, e2e, pkg))
+}
+
+/// Serves the workbench on a loopback port; returns its address and the runs folder.
+fn serve(pkg: PathBuf, name: &str) -> (std::net::SocketAddr, PathBuf) {
+    let runs = std::env::temp_dir().join(format!("tr2-browser-{name}-{}", std::process::id()));
+    let state = AppState::new(root().join("static"), runs.clone(), Some(pkg));
+    let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap();
+    let listener = rt.block_on(tokio::net::TcpListener::bind("127.0.0.1:0")).unwrap();
+    let addr = listener.local_addr().unwrap();
+    std::thread::spawn(move || rt.block_on(async { axum::serve(listener, app(state)).await.unwrap() }));
+    (addr, runs)
+}
+
+#[test]
+fn block_stacking_works_in_headless_chromium() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let Some((chromium, e2e, pkg)) = browser_setup() else { return };
+    let (addr, runs) = serve(pkg, "stack");
+    let shots = webbuild::target_dir(&root()).join("e2e-screenshots");
+    std::fs::create_dir_all(&shots).unwrap();
+    let out = Command::new("node")
+        .arg("stack.mjs")
+        .current_dir(&e2e)
+        .env("TR2_URL", format!("http://{addr}"))
+        .env("CHROMIUM", &chromium)
+        .env("SHOTS", &shots)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let _ = std::fs::remove_dir_all(&runs);
+    assert!(out.status.success(), "stack.mjs failed\n{stdout}\n{stderr}");
+    let line = stdout.lines().find_map(|l| l.strip_prefix("RESULT ")).expect("a RESULT line");
+    let result: serde_json::Value = serde_json::from_str(line).unwrap();
+    eprintln!("block stacking in the browser: {result:#}");
+    assert!(result["plans_after"].as_u64() > result["plans_before_knock"].as_u64());
+}
+
+#[test]
+fn the_workbench_works_in_headless_chromium() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let Some((chromium, e2e, pkg)) = browser_setup() else { return };
 
     // Native references: the oracle's digest, a seed the checkpoint solves, and one it runs to the time limit.
     let mut env = TrajectoryEnv::new(task::make("box-pusher").unwrap(), TrajConfig::default());
@@ -63,12 +109,7 @@ fn the_workbench_works_in_headless_chromium() {
     let solved = episodes.iter().find(|r| r.success).expect("the shipped checkpoint solves no seed in 0..128");
     let long = episodes.iter().find(|r| !r.success).expect("a full-length episode for timing");
 
-    let runs = std::env::temp_dir().join(format!("tr2-browser-runs-{}", std::process::id()));
-    let state = AppState::new(root().join("static"), runs.clone(), Some(pkg));
-    let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap();
-    let listener = rt.block_on(tokio::net::TcpListener::bind("127.0.0.1:0")).unwrap();
-    let addr = listener.local_addr().unwrap();
-    std::thread::spawn(move || rt.block_on(async { axum::serve(listener, app(state)).await.unwrap() }));
+    let (addr, runs) = serve(pkg, "runs");
 
     let shots = webbuild::target_dir(&root()).join("e2e-screenshots");
     std::fs::create_dir_all(&shots).unwrap();

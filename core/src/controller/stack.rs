@@ -28,11 +28,12 @@ enum Phase {
 pub struct StackOracle {
     phase: Phase,
     plan_version: u64,
+    goal: Option<[f32; 3]>,
 }
 
 impl Default for StackOracle {
     fn default() -> Self {
-        Self { phase: Phase::Approach, plan_version: u64::MAX }
+        Self { phase: Phase::Approach, plan_version: u64::MAX, goal: None }
     }
 }
 
@@ -55,17 +56,24 @@ fn via_safe_height(hand: [f32; 3], target: [f32; 3], safe: f32) -> [f32; 3] {
 
 impl Controller for StackOracle {
     fn act(&mut self, env: &TrajectoryEnv, obs: &TrajObs) -> Vec<f32> {
+        let plan = &env.plan().full;
+        let end = &plan[plan.len() - 1];
+        let home = [end[0], end[1], end[2]];
+        let goal = [end[3], end[4], end[5]];
         if obs.plan_version != self.plan_version {
             self.plan_version = obs.plan_version;
-            self.phase = Phase::Approach;
+            // A re-plan for the same goal keeps the grasp; a new goal (next block) starts over.
+            if self.goal != Some(goal) {
+                self.phase = Phase::Approach;
+            }
+            self.goal = Some(goal);
         }
         let o = &obs.obs;
         let hand = [o[0], o[1], o[2]];
         let block = [o[10], o[11], o[12]];
-        let end = &env.plan().full[env.plan().full.len() - 1];
-        let home = [end[0], end[1], end[2]];
-        let goal = [end[3], end[4], end[5]];
-        let safe = (goal[2] + DROP + 0.12).max(0.35);
+        // Travel as high as the plan does, so that the matcher keeps up; never lower than the tower needs.
+        let plan_top = plan.iter().map(|p| p[2]).fold(0.0f32, f32::max);
+        let safe = (goal[2] + DROP + 0.12).max(plan_top.min(0.5));
         let site = [hand[0], hand[1], hand[2] - DROP];
         let held = d3(site, block) < 0.015;
 

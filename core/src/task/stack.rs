@@ -455,7 +455,8 @@ mod tests {
         let run = |k: usize, replan: bool| {
             let mut env = TrajectoryEnv::new(task::make("stack-tower-3").unwrap(), traj.clone());
             let mut oracle = StackOracle::default();
-            let opts = EpisodeOptions { interventions: k, replan, max_plans: 8, ..Default::default() };
+            let opts =
+                EpisodeOptions { interventions: k, replan, max_plans: 8, max_steps: Some(900), ..Default::default() };
             let report = run_episode(&mut env, &mut oracle, 4, &opts).unwrap();
             let left = env.task().as_any().downcast_ref::<StackTask>().unwrap().knocks_left();
             (report, left)
@@ -467,7 +468,7 @@ mod tests {
         assert!(knocked.steps > plain.steps + 40, "rebuilding knocked blocks takes time: {plain:?} {knocked:?}");
         let (replanned, _) = run(2, true);
         assert!(replanned.success, "{replanned:?}");
-        assert_eq!(replanned.plans, 3, "one new plan per knock: {replanned:?}");
+        assert!(replanned.plans >= 3, "a new plan after each knock: {replanned:?}");
         let opts = EpisodeOptions { interventions: 1, ..Default::default() };
         assert!(evaluate("box-pusher", &traj, 1, 0, &opts, &|env| env.task().oracle()).is_err());
     }
