@@ -63,6 +63,20 @@ fn tasks_plans_and_the_ui_are_served() {
         &json!({"task": "box-pusher", "seed": 7, "sketch": [[0.0, 0.0], [0.2, 0.3]]}).to_string(),
     );
     assert_eq!((status, plan["source"].as_str()), (200, Some("sketch")));
+    // Block Stacking plans are 6-D (hand xyz, block xyz); a custom layout is a task id.
+    let (status, plan) = post(addr, "/api/plan", &json!({"task": "stack-train", "seed": 3}).to_string());
+    assert_eq!(status, 200, "{plan}");
+    assert!(plan["states"].as_array().unwrap().iter().all(|s| s.as_array().unwrap().len() == 6));
+    let custom = "stack-custom:[[0.07,0.0,0.02],[0.07,0.0,0.06]]";
+    let (status, v) = post(
+        addr,
+        "/api/rollout",
+        &json!({"task": custom, "seed": 1, "controller": "oracle", "steps": 400}).to_string(),
+    );
+    assert_eq!(status, 200, "{v}");
+    assert_eq!(v["frames"].as_array().unwrap().last().unwrap()["success"], true, "the oracle builds the custom tower");
+    let (status, v) = post(addr, "/api/plan", &json!({"task": "stack-custom:[[9,9,9]]", "seed": 1}).to_string());
+    assert_eq!(status, 422, "{v}");
     let (status, html) = get(addr, "/");
     assert_eq!(status, 200);
     assert!(html.contains("tr2 workbench"));

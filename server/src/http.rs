@@ -63,6 +63,16 @@ impl ApiError {
     }
 }
 
+impl From<task::TaskError> for ApiError {
+    /// An unknown task id is a missing resource; a malformed custom layout is bad content.
+    fn from(e: task::TaskError) -> Self {
+        match e {
+            task::TaskError::Unknown { .. } => Self::not_found(e),
+            task::TaskError::Layout(_) => Self(StatusCode::UNPROCESSABLE_ENTITY, e.to_string()),
+        }
+    }
+}
+
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
         (self.0, Json(json!({ "error": self.1 }))).into_response()
@@ -129,7 +139,7 @@ pub struct PlanRequest {
 
 async fn plan(body: Result<Json<PlanRequest>, axum::extract::rejection::JsonRejection>) -> ApiResult<Json<Value>> {
     let Json(req) = body.map_err(|e| ApiError(e.status(), e.body_text()))?;
-    let t = task::make(&req.task).map_err(ApiError::not_found)?;
+    let t = task::make(&req.task)?;
     let mut env = TrajectoryEnv::new(t, TrajConfig::default());
     let obs = match &req.sketch {
         Some(points) => {
@@ -199,7 +209,7 @@ async fn rollout(
         let policy = match &checkpoint {
             Some(path) => {
                 let ck = Checkpoint::load(path, &crate::bench::device()).map_err(|e| unprocessable(&e))?;
-                let t = task::make(&req.task).map_err(ApiError::not_found)?;
+                let t = task::make(&req.task)?;
                 ck.check_task(t.as_ref()).map_err(|e| unprocessable(&e))?;
                 traj = TrajConfig::for_policy(&ck.header.model);
                 Some(ck)
@@ -207,7 +217,7 @@ async fn rollout(
             None => None,
         };
         let mut player = Player::new(&req.task, req.seed, traj).map_err(|e| match e {
-            RolloutError::Task(e) => ApiError::not_found(e),
+            RolloutError::Task(e) => e.into(),
             e => unprocessable(&e),
         })?;
         if let Some(ck) = policy {

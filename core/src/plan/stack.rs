@@ -4,7 +4,7 @@
 //!
 //! High-level state: `[hand x, y, z, block x, y, z]`.
 
-use super::{PlanError, StateLayout, validate_points};
+use super::StateLayout;
 
 /// The high-level state layout: hand xyz (agent part), then block xyz (world part).
 pub fn layout(table_half: f32) -> StateLayout {
@@ -70,27 +70,6 @@ pub fn pick_place(hand: [f32; 3], block: [f32; 3], goal: [f32; 3], home: [f32; 3
     ]
 }
 
-/// A plan dreamed from a person's sketch of hand positions (3-D points): the block stays put
-/// until the hand reaches it, then rides with the hand; the last point releases it.
-pub fn from_sketch(
-    table_half: f32,
-    block: [f32; 3],
-    grasp: f32,
-    sketch: &[[f32; 3]],
-) -> Result<Vec<Vec<f32>>, PlanError> {
-    let t = table_half;
-    validate_points(sketch, 3, &[-t, -t, 0.0], &[t, t, 1.0])?;
-    let mut held = false;
-    let mut out = Vec::with_capacity(sketch.len());
-    for p in sketch {
-        let at_block = [block[0], block[1], block[2] + grasp];
-        held |= (0..3).map(|i| (p[i] - at_block[i]).powi(2)).sum::<f32>().sqrt() < 0.03;
-        let b = if held { [p[0], p[1], (p[2] - grasp).max(0.02)] } else { block };
-        out.push(vec![p[0], p[1], p[2], b[0], b[1], b[2]]);
-    }
-    Ok(out)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -109,16 +88,5 @@ mod tests {
         let plan = ProcessedPlan::new(&p, &layout(0.6), &PlanConfig { epsilon: 0.04, stride: 2, max_len: 55 }).unwrap();
         assert!(plan.tokens.len() <= 55);
         assert!(plan.full.len() > 20);
-    }
-
-    #[test]
-    fn sketches_pick_the_block_up_when_the_hand_reaches_it() {
-        let block = [0.0, 0.0, 0.02];
-        let s = [[0.0, 0.0, 0.3], [0.0, 0.0, 0.113], [0.1, 0.1, 0.2], [0.1, 0.1, 0.115]];
-        let p = from_sketch(0.6, block, 0.093, &s).unwrap();
-        assert_eq!(&p[0][3..], &block);
-        assert!((p[2][5] - 0.107).abs() < 1e-6);
-        assert!(from_sketch(0.6, block, 0.093, &[[f32::NAN, 0.0, 0.0]]).is_err());
-        assert!(from_sketch(0.6, block, 0.093, &[]).is_err());
     }
 }

@@ -277,7 +277,9 @@ impl TaskEnv for StackTask {
         Ok(stack_plan::pick_place(e.hand(), e.block(c), e.layout().goals[c], HOME, &self.heights))
     }
     fn plan_from_sketch(&self, _sketch: &[[f32; 2]]) -> Result<Vec<Vec<f32>>, PlanError> {
-        Err(PlanError::Settings("Block Stacking sketches are 3-D: use plan_from_sketch_3d".into()))
+        // A top-down 2-D sketch cannot say when the hand goes down to grasp; the workbench builds
+        // stacking tasks from goal layouts instead.
+        Err(PlanError::Settings("Block Stacking plans cannot be sketched in 2-D; use the heuristic plan".into()))
     }
     fn scene(&self) -> serde_json::Value {
         let e = self.env();
