@@ -164,3 +164,30 @@ fn train_resume_and_eval_a_checkpoint() {
     assert!(err.contains("truncated or corrupted"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn the_intervention_table_has_a_row_per_knock_count() {
+    let out = tr2(&[
+        "eval",
+        "--task",
+        "stack-tower-2",
+        "--controller",
+        "oracle",
+        "--episodes",
+        "2",
+        "--intervention-table",
+        "--json",
+    ])
+    .unwrap();
+    let rows: Vec<Value> = out.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(rows.len(), 5);
+    for (k, row) in rows.iter().enumerate() {
+        assert_eq!(row["interventions"], k);
+        assert_eq!(row["with_replan"]["episodes"], 2);
+    }
+    // One knock on a 2-tower leaves time to rebuild (more knocks run out of the 150 steps per block).
+    assert_eq!(rows[1]["with_replan"]["success_rate"], 1.0, "the oracle rebuilds after re-planning: {}", rows[1]);
+    // Tasks without scripted interventions say so.
+    let err = tr2(&["eval", "--task", "box-pusher", "--episodes", "1", "--intervention-table"]).unwrap_err();
+    assert!(err.to_string().contains("no scripted interventions"), "{err}");
+}

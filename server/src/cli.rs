@@ -157,6 +157,10 @@ struct EpisodeArgs {
     /// Knock K placed blocks off per episode (Block Stacking), each right after it is placed.
     #[arg(long, default_value_t = 0)]
     interventions: usize,
+    /// Run K = 0…4 interventions, each without and with re-planning, and print the table
+    /// (the paper's Fig. 5, left); ignores --interventions and --replan.
+    #[arg(long)]
+    intervention_table: bool,
 }
 
 impl EpisodeArgs {
@@ -280,6 +284,18 @@ where
         Some(Command::Eval { task, controller, episodes, seed, checkpoint, episode, json }) => {
             if episodes == 0 {
                 bail!("--episodes must be at least 1");
+            }
+            if episode.intervention_table {
+                return intervention_table(
+                    &task,
+                    controller,
+                    checkpoint.as_deref(),
+                    episodes,
+                    seed,
+                    &episode,
+                    json,
+                    out,
+                );
             }
             match checkpoint {
                 Some(path) => eval_checkpoints(&task, &path, episodes, seed, &episode, json, out),
@@ -452,6 +468,55 @@ fn eval(
         writeln!(out, "{}", serde_json::to_string(&report)?)?;
     } else {
         writeln!(out, "{}", summary(&format!("{kind:?}"), &report))?;
+    }
+    Ok(())
+}
+
+/// Success with K = 0…4 knocks, without and with re-planning, for one controller or checkpoint.
+#[allow(clippy::too_many_arguments)]
+fn intervention_table(
+    task_id: &str,
+    kind: ControllerKind,
+    checkpoint: Option<&Path>,
+    episodes: usize,
+    seed: u64,
+    args: &EpisodeArgs,
+    json: bool,
+    out: &mut dyn Write,
+) -> Result<()> {
+    let device = crate::bench::device();
+    let policy = checkpoint.map(|p| load_policy(p, task_id)).transpose()?;
+    let traj = match &policy {
+        Some(ck) => TrajConfig::for_policy(&ck.header.model),
+        None => TrajConfig { early_success: true, ..Default::default() },
+    };
+    let make = |env: &TrajectoryEnv| -> Box<dyn Controller> {
+        match &policy {
+            Some(ck) => Box::new(PolicyController::new(ck.net.clone(), ck.header.model.clone(), &device)),
+            None => make_controller(kind, env, seed),
+        }
+    };
+    if !json {
+        writeln!(out, "{task_id}, {episodes} episodes from seed {seed}: success with K knocks")?;
+        writeln!(out, "| K | without re-planning | with re-planning |")?;
+        writeln!(out, "|---|---|---|")?;
+    }
+    for k in 0..=4 {
+        let mut row = Vec::new();
+        for replan in [false, true] {
+            let mut opts = args.options();
+            opts.interventions = k;
+            opts.replan = replan;
+            opts.max_plans = if replan { args.max_plans.max(1) } else { 1 };
+            row.push(rollout::evaluate(task_id, &traj, episodes, seed, &opts, &make)?.0);
+        }
+        if json {
+            let v = json!({"interventions": k, "without_replan": row[0], "with_replan": row[1]});
+            writeln!(out, "{}", serde_json::to_string(&v)?)?;
+        } else {
+            let cell = |r: &rollout::EvalReport| format!("{:.1}% ± {:.1}%", 100.0 * r.success_rate, 100.0 * r.stderr);
+            writeln!(out, "| {k} | {} | {} |", cell(&row[0]), cell(&row[1]))?;
+        }
     }
     Ok(())
 }
