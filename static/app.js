@@ -266,6 +266,8 @@ function render() {
   $("world3d").classList.toggle("hidden", !is3d);
   $("stack-tools").classList.toggle("hidden", !is3d);
   $("traj-export").classList.toggle("hidden", !is3d);
+  // Stacking plans come from goal layouts, not 2-D sketches.
+  for (const el of document.querySelectorAll(".sketch-only")) el.classList.toggle("hidden", is3d);
   if (is3d) {
     render3d(cur);
     return;
@@ -482,6 +484,7 @@ $("layout-build").onclick = async () => {
   opt.value = id; opt.textContent = `stack-custom (${st.layout.length} blocks)`;
   $("task").value = id;
   st.layoutMode = false; $("layout-toggle").classList.remove("on");
+  await loadCheckpointList().catch((e) => showError(String(e.message || e)));
   await newEpisode();
 };
 
@@ -546,7 +549,14 @@ $("replan").onclick = () => {
   } catch (e) { showError(String(e.message || e)); }
 };
 $("auto-replan").onchange = () => st.player?.set_auto_replan(JSON.stringify($("auto-replan").checked ? AUTO_REPLAN : NO_REPLAN));
-for (const id of ["task", "seed", "controller"]) $(id).onchange = () => { if (id !== "controller") { st.strokes = []; updatePreview(); } newEpisode(); };
+for (const id of ["task", "seed", "controller"]) {
+  $(id).onchange = async () => {
+    if (id !== "controller") { st.strokes = []; updatePreview(); }
+    // Each task family has its own checkpoints.
+    if (id === "task") await loadCheckpointList().catch((e) => showError(String(e.message || e)));
+    newEpisode();
+  };
+}
 for (const id of ["att-layer", "att-head"]) $(id).onchange = render;
 
 $("export").onclick = () => {
@@ -727,7 +737,9 @@ async function loadCheckpointList() {
   const keep = sel.value;
   const rows = await api("checkpoints");
   sel.innerHTML = '<option value="oracle">oracle (scripted)</option>';
-  for (const c of rows.filter((r) => !r.error && r.task === $("task").value)) {
+  // A policy trained on one task of a family runs on all of them (a stack-train policy builds towers).
+  const family = (id) => id.split("-")[0];
+  for (const c of rows.filter((r) => !r.error && family(r.task) === family($("task").value))) {
     const o = document.createElement("option");
     o.value = c.name; o.textContent = `${c.name} (${c.model})`;
     sel.appendChild(o);
