@@ -185,8 +185,10 @@ fn the_intervention_table_has_a_row_per_knock_count() {
         assert_eq!(row["interventions"], k);
         assert_eq!(row["with_replan"]["episodes"], 2);
     }
-    // One knock on a 2-tower leaves time to rebuild (more knocks run out of the 150 steps per block).
-    assert_eq!(rows[1]["with_replan"]["success_rate"], 1.0, "the oracle rebuilds after re-planning: {}", rows[1]);
+    // Each knock adds a block's worth of steps, so the oracle rebuilds every time.
+    for row in &rows {
+        assert_eq!(row["with_replan"]["success_rate"], 1.0, "the oracle rebuilds after re-planning: {row}");
+    }
     // Tasks without scripted interventions say so.
     let err = tr2(&["eval", "--task", "box-pusher", "--episodes", "1", "--intervention-table"]).unwrap_err();
     assert!(err.to_string().contains("no scripted interventions"), "{err}");

@@ -360,9 +360,13 @@ impl TaskEnv for StackTask {
     }
     /// Knocks `k` placed blocks back to the spawn area per episode, each right after it is placed
     /// (the reference's interventions; which blocks is drawn from the episode seed, among all but
-    /// the last block).
+    /// the last block), and lengthens the episode by [`STEPS_PER_BLOCK`] per knock. Call it after
+    /// `set_max_steps`.
     fn set_interventions(&mut self, k: usize) -> bool {
+        // Each knock adds a pick-and-place to the build, and the episode a block's worth of steps,
+        // so that the experiment measures recovery rather than the time budget.
         self.knocks_wanted = k;
+        self.env.set_max_steps(self.env.max_steps() + k * STEPS_PER_BLOCK);
         true
     }
     fn as_any(&self) -> &dyn std::any::Any {
