@@ -728,4 +728,79 @@ mod tests {
         let bad = TrainConfig { model: ModelConfig { flat_dim: 7, ..ModelConfig::box_pusher(Arch::Gc) }, ..good };
         assert!(bad.validate().unwrap_err().contains("model.flat_dim"));
     }
+
+    /// A diagnostic, not part of the suite (`cargo test --release -p tr2-core -- --ignored
+    /// behaviour_cloning --nocapture`): can TR²-GPT2, fed exactly as in PPO, imitate the Box
+    /// Pusher oracle? If it can, the model and its inputs are fine and a stalled PPO run is an
+    /// optimisation problem; if it cannot, the plumbing is suspect.
+    #[test]
+    #[ignore]
+    fn behaviour_cloning_the_oracle_on_box_pusher() {
+        let device = Device::flex();
+        let cfg = TrainConfig {
+            task: "box-pusher".into(),
+            seed: 3,
+            model: ModelConfig::box_pusher(Arch::Gpt2),
+            ppo: PpoConfig::default(),
+        };
+        let m = cfg.model.clone();
+        let mut trainer = Trainer::new(cfg.clone(), &device).unwrap();
+        // Oracle episodes from training seeds, recorded as the PPO buffer records them.
+        let mut buf = Buffer {
+            frames: Vec::new(),
+            mask: Vec::new(),
+            flat: Vec::new(),
+            actions: Vec::new(),
+            logp: Vec::new(),
+            plan_id: Vec::new(),
+            traj: Vec::new(),
+        };
+        let mut plans = Vec::new();
+        let traj_cfg = TrajConfig { k: m.k, prev_action: m.prev_action, early_success: true };
+        for ep in 0..300u64 {
+            let mut env = TrajectoryEnv::new(task::make("box-pusher").unwrap(), traj_cfg.clone());
+            let mut obs = env.reset(TRAIN_SEED_BASE + ep).unwrap();
+            let mut oracle = env.task().oracle();
+            plans.push(env.plan().tokens.clone());
+            loop {
+                let inp = gather_inputs(m.model, std::slice::from_ref(&env), std::slice::from_ref(&obs));
+                let a = oracle.act(&env, &obs);
+                buf.frames.extend(inp.frames);
+                buf.mask.extend(inp.mask);
+                buf.actions.extend(a.iter().map(|x| x.clamp(-1.0, 1.0)));
+                buf.plan_id.push(plans.len() - 1);
+                let (next, r) = env.step(&a).unwrap();
+                obs = next;
+                if r.terminated || r.truncated {
+                    break;
+                }
+            }
+        }
+        let total = buf.plan_id.len();
+        eprintln!("{total} oracle samples from {} episodes", plans.len());
+        let mut rng = crate::rng(9);
+        let mut order: Vec<usize> = (0..total).collect();
+        for step in 0..1500 {
+            if step % (total / 256) == 0 {
+                order.shuffle(&mut rng);
+            }
+            let start = (step % (total / 256)) * 256;
+            let idx = &order[start..start + 256];
+            let batch = buf.minibatch(idx, &plans, &m, &device);
+            let net = &trainer.net;
+            let loss = (net.actor_mean(&batch.plans, &batch.input) - batch.actions).powi_scalar(2).mean();
+            if step % 500 == 0 {
+                eprintln!("step {step}: mse {:.4}", host(loss.clone().inner())[0]);
+            }
+            let grads = GradientsParams::from_grads(loss.backward(), net);
+            trainer.net = trainer.optim.step(1e-3, trainer.net.clone(), grads);
+        }
+        let net = trainer.net.valid();
+        let traj = TrajConfig::for_policy(&m);
+        let make = |_: &TrajectoryEnv| -> Box<dyn Controller> {
+            Box::new(PolicyController::new(net.clone(), m.clone(), &device))
+        };
+        let report = evaluate("box-pusher", &traj, 64, 0, &EpisodeOptions::default(), &make).unwrap().0;
+        eprintln!("behaviour-cloned TR²-GPT2 on box-pusher, seeds 0..64: {:.1}%", 100.0 * report.success_rate);
+    }
 }
