@@ -267,8 +267,7 @@ impl TrajectoryEnv {
         self.push_frame();
         let terms = reward::trajectory_reward(&outcome, &self.matcher, self.plan.full.len(), task_reward, &self.reward);
         let success = inner.info.success;
-        let plan_end = self.plan.full[self.plan.full.len() - 1].clone();
-        if !success && self.task.advance_part(&plan_end) {
+        if !success && self.task.advance_part(&self.plan.full[self.plan.full.len() - 1]) {
             // The next part of a multi-part build: a fresh plan for the next block, from here.
             // It is part of the same plan, so it does not count as a re-plan.
             let raw = self.task.plan(0).map_err(|e| EnvError::NextPart(e.to_string()))?;

@@ -165,15 +165,20 @@ struct EpisodeArgs {
 
 impl EpisodeArgs {
     fn options(&self) -> EpisodeOptions {
+        self.options_with(self.replan, self.interventions)
+    }
+
+    /// The options with re-planning and the knock count set explicitly (the intervention table).
+    fn options_with(&self, replan: bool, interventions: usize) -> EpisodeOptions {
         EpisodeOptions {
             stop_on_success: true,
-            replan: self.replan,
+            replan,
             replan_after: self.replan_after,
-            max_plans: if self.replan { self.max_plans.max(1) } else { 1 },
+            max_plans: if replan { self.max_plans.max(1) } else { 1 },
             max_steps: self.max_steps,
             stride: self.stride,
             epsilon: self.epsilon,
-            interventions: self.interventions,
+            interventions,
         }
     }
 }
@@ -504,11 +509,7 @@ fn intervention_table(
     for k in 0..=4 {
         let mut row = Vec::new();
         for replan in [false, true] {
-            let mut opts = args.options();
-            opts.interventions = k;
-            opts.replan = replan;
-            opts.max_plans = if replan { args.max_plans.max(1) } else { 1 };
-            row.push(rollout::evaluate(task_id, &traj, episodes, seed, &opts, &make)?.0);
+            row.push(rollout::evaluate(task_id, &traj, episodes, seed, &args.options_with(replan, k), &make)?.0);
         }
         if json {
             let v = json!({"interventions": k, "without_replan": row[0], "with_replan": row[1]});

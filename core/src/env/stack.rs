@@ -140,6 +140,8 @@ pub struct Stack {
     /// Success tolerance on each block's distance to its goal.
     tolerance: f32,
     solved: bool,
+    /// The layout (and tolerance) the next `reset` builds.
+    next: Option<(StackLayout, f32)>,
 }
 
 impl Stack {
@@ -166,6 +168,7 @@ impl Stack {
             hand_vel: [0.0; 3],
             tolerance: 0.025,
             solved: false,
+            next: None,
         };
         env.reset_to(&layout, 0.025);
         env
@@ -254,6 +257,12 @@ impl Stack {
         self.tolerance = tolerance;
         self.solved = false;
         self.observe()
+    }
+
+    /// Makes the next [`Env::reset`] build `layout` with success `tolerance` (so that a wrapper's
+    /// reset, such as the time limit's, builds the scene once).
+    pub fn set_next_layout(&mut self, layout: StackLayout, tolerance: f32) {
+        self.next = Some((layout, tolerance));
     }
 
     /// Position of block `i`.
@@ -378,15 +387,19 @@ impl Env for Stack {
         &self.spec
     }
 
-    /// A fixed single pick-and-place (tasks build their own layouts and call `reset_to`).
+    /// Builds the layout given to [`Stack::set_next_layout`], else a fixed single pick-and-place
+    /// (tasks draw their layouts from the seed themselves).
     fn reset(&mut self, _seed: u64) -> Vec<f32> {
-        let layout = StackLayout {
-            hand: [-0.1, 0.0, 0.25],
-            goals: vec![[0.05, 0.05, 0.02]],
-            spawns: vec![[0.0, -0.1, 0.02]],
-            prebuilt: 0,
-        };
-        self.reset_to(&layout, 0.02)
+        let (layout, tolerance) = self.next.take().unwrap_or_else(|| {
+            let layout = StackLayout {
+                hand: [-0.1, 0.0, 0.25],
+                goals: vec![[0.05, 0.05, 0.02]],
+                spawns: vec![[0.0, -0.1, 0.02]],
+                prebuilt: 0,
+            };
+            (layout, 0.02)
+        });
+        self.reset_to(&layout, tolerance)
     }
 
     fn step(&mut self, action: &[f32]) -> Result<StepResult, EnvError> {

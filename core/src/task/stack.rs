@@ -250,8 +250,8 @@ impl Env for StackTask {
         knocks.sort_unstable();
         self.knocks = knocks;
         let tolerance = self.tolerance();
-        self.env.reset(seed);
-        self.env.inner_mut().reset_to(&layout, tolerance)
+        self.env.inner_mut().set_next_layout(layout, tolerance);
+        self.env.reset(seed)
     }
     fn step(&mut self, action: &[f32]) -> Result<StepResult, EnvError> {
         self.env.step(action)
@@ -320,12 +320,10 @@ impl TaskEnv for StackTask {
     fn intervene(&mut self, iv: &Intervention) -> Result<(), EnvError> {
         iv.check()?;
         let e = self.env.inner_mut();
-        let i = match iv.body().strip_prefix("block") {
-            Some(n) if n.parse::<usize>().is_ok_and(|i| i < e.active()) => n.parse::<usize>().unwrap_or(0),
-            _ => {
-                let known: Vec<String> = (0..e.active()).map(|i| format!("block{i}")).collect();
-                return Err(EnvError::UnknownBody { name: iv.body().into(), known: known.join(", ") });
-            }
+        let Some(i) = iv.body().strip_prefix("block").and_then(|n| n.parse::<usize>().ok()).filter(|&i| i < e.active())
+        else {
+            let known: Vec<String> = (0..e.active()).map(|i| format!("block{i}")).collect();
+            return Err(EnvError::UnknownBody { name: iv.body().into(), known: known.join(", ") });
         };
         match iv {
             Intervention::Place { xy, .. } => e.place_block(i, [xy[0], xy[1], 0.02]),
