@@ -59,6 +59,30 @@ fn browser_setup() -> Option<(String, PathBuf, PathBuf)> {
     Some((chromium, e2e, pkg))
 }
 
+/// Serves the workbench on a loopback port and runs `script` (in `tests/e2e/`) against it with
+/// TR2_URL, CHROMIUM, SHOTS and `env`; returns the JSON of its `RESULT` line.
+fn run_script(script: &str, chromium: &str, e2e: &Path, pkg: PathBuf, env: &[(&str, String)]) -> serde_json::Value {
+    let (addr, runs) = serve(pkg, script);
+    let shots = webbuild::target_dir(&root()).join("e2e-screenshots");
+    std::fs::create_dir_all(&shots).unwrap();
+    let out = Command::new("node")
+        .arg(script)
+        .current_dir(e2e)
+        .env("TR2_URL", format!("http://{addr}"))
+        .env("CHROMIUM", chromium)
+        .env("SHOTS", &shots)
+        .envs(env.iter().map(|(k, v)| (*k, v.as_str())))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let _ = std::fs::remove_dir_all(&runs);
+    assert!(out.status.success(), "{script} failed\n{stdout}\n{stderr}");
+    eprintln!("screenshots: {}", shots.display());
+    let line = stdout.lines().find_map(|l| l.strip_prefix("RESULT ")).expect("a RESULT line");
+    serde_json::from_str(line).unwrap()
+}
+
 /// Serves the workbench on a loopback port; returns its address and the runs folder.
 fn serve(pkg: PathBuf, name: &str) -> (std::net::SocketAddr, PathBuf) {
     let runs = std::env::temp_dir().join(format!("tr2-browser-{name}-{}", std::process::id()));
@@ -74,23 +98,7 @@ fn serve(pkg: PathBuf, name: &str) -> (std::net::SocketAddr, PathBuf) {
 fn block_stacking_works_in_headless_chromium() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let Some((chromium, e2e, pkg)) = browser_setup() else { return };
-    let (addr, runs) = serve(pkg, "stack");
-    let shots = webbuild::target_dir(&root()).join("e2e-screenshots");
-    std::fs::create_dir_all(&shots).unwrap();
-    let out = Command::new("node")
-        .arg("stack.mjs")
-        .current_dir(&e2e)
-        .env("TR2_URL", format!("http://{addr}"))
-        .env("CHROMIUM", &chromium)
-        .env("SHOTS", &shots)
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    let _ = std::fs::remove_dir_all(&runs);
-    assert!(out.status.success(), "stack.mjs failed\n{stdout}\n{stderr}");
-    let line = stdout.lines().find_map(|l| l.strip_prefix("RESULT ")).expect("a RESULT line");
-    let result: serde_json::Value = serde_json::from_str(line).unwrap();
+    let result = run_script("stack.mjs", &chromium, &e2e, pkg, &[]);
     eprintln!("block stacking in the browser: {result:#}");
     assert!(result["plans_after"].as_u64() > result["plans_before_knock"].as_u64());
 }
@@ -109,33 +117,23 @@ fn the_workbench_works_in_headless_chromium() {
     let solved = episodes.iter().find(|r| r.success).expect("the shipped checkpoint solves no seed in 0..128");
     let long = episodes.iter().find(|r| !r.success).expect("a full-length episode for timing");
 
-    let (addr, runs) = serve(pkg, "runs");
-
-    let shots = webbuild::target_dir(&root()).join("e2e-screenshots");
-    std::fs::create_dir_all(&shots).unwrap();
-    let out = Command::new("node")
-        .arg("workbench.mjs")
-        .current_dir(&e2e)
-        .env("TR2_URL", format!("http://{addr}"))
-        .env("CHROMIUM", &chromium)
-        .env("SHOTS", &shots)
-        .env("ORACLE_SEED", oracle_seed.to_string())
-        .env("ORACLE_DIGEST", &oracle.digest)
-        .env("POLICY", POLICY)
-        .env("COUCH_POLICY", COUCH_POLICY)
-        .env("POLICY_SEED", solved.seed.to_string())
-        .env("POLICY_DIGEST", &solved.digest)
-        .env("BENCH_SEED", long.seed.to_string())
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    let _ = std::fs::remove_dir_all(&runs);
-    assert!(out.status.success(), "workbench.mjs failed\n{stdout}\n{stderr}");
-    let line = stdout.lines().find_map(|l| l.strip_prefix("RESULT ")).expect("a RESULT line");
-    let result: serde_json::Value = serde_json::from_str(line).unwrap();
+    let result = run_script(
+        "workbench.mjs",
+        &chromium,
+        &e2e,
+        pkg,
+        &[
+            ("ORACLE_SEED", oracle_seed.to_string()),
+            ("ORACLE_DIGEST", oracle.digest.clone()),
+            ("POLICY", POLICY.to_string()),
+            ("COUCH_POLICY", COUCH_POLICY.to_string()),
+            ("POLICY_SEED", solved.seed.to_string()),
+            ("POLICY_DIGEST", solved.digest.clone()),
+            ("BENCH_SEED", long.seed.to_string()),
+        ],
+    );
     // The benchmark part: printed for the record, never asserted.
-    eprintln!("browser measurements ({}): {result:#}", shots.display());
+    eprintln!("browser measurements: {result:#}");
     assert_eq!(result["oracle_digest_browser"], oracle.digest.as_str());
     // The policy's digest may differ in the last bits (see DESIGN.md), but not its outcome.
     assert_eq!(result["policy_success"], true);

@@ -4,23 +4,12 @@
 // places a custom layout by clicking the table and builds it.
 // Prints one JSON line `RESULT {...}`; exits non-zero on the first failed check.
 
-import { chromium } from "playwright-core";
 import assert from "node:assert/strict";
+import { openPage } from "./harness.mjs";
 
 const env = process.env;
-const browser = await chromium.launch({
-  executablePath: env.CHROMIUM || "/usr/bin/chromium",
-  args: ["--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--disable-background-networking",
-    "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-quic"],
-});
-const page = await browser.newPage({ viewport: { width: 1320, height: 900 } });
-const problems = [];
-page.on("console", (m) => { if (m.type() === "error") problems.push(`console: ${m.text()}`); });
-page.on("pageerror", (e) => problems.push(`pageerror: ${e.message}`));
-page.on("requestfailed", (r) => problems.push(`request failed: ${r.url()}`));
-
-const state = () => page.evaluate(() => window.tr2.state());
-const waitFor = (fn, arg, timeout = 120000) => page.waitForFunction(fn, arg, { timeout, polling: 50 });
+const { browser, page, problems, state, waitFor } =
+  await openPage(["--use-angle=swiftshader", "--enable-unsafe-swiftshader"], 120000);
 const result = {};
 const dist = (a, b) => Math.hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
 

@@ -3,23 +3,11 @@
 // the oracle episode), POLICY (checkpoint name), POLICY_SEED + POLICY_DIGEST (a seed it solves natively).
 // Prints one JSON line `RESULT {...}` with the measurements; exits non-zero on the first failed check.
 
-import { chromium } from "playwright-core";
 import assert from "node:assert/strict";
+import { openPage } from "./harness.mjs";
 
 const env = process.env;
-const browser = await chromium.launch({
-  executablePath: env.CHROMIUM || "/usr/bin/chromium",
-  args: ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
-    "--disable-sync", "--no-first-run", "--disable-quic"],
-});
-const page = await browser.newPage({ viewport: { width: 1320, height: 900 } });
-const problems = [];
-page.on("console", (m) => { if (m.type() === "error") problems.push(`console: ${m.text()}`); });
-page.on("pageerror", (e) => problems.push(`pageerror: ${e.message}`));
-page.on("requestfailed", (r) => problems.push(`request failed: ${r.url()}`));
-
-const state = () => page.evaluate(() => window.tr2.state());
-const waitFor = (fn, arg, timeout = 60000) => page.waitForFunction(fn, arg, { timeout, polling: 50 });
+const { browser, page, problems, state, waitFor } = await openPage(["--disable-gpu"], 60000);
 const result = {};
 
 async function worldPoint(x, y) {

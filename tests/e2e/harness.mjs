@@ -1,0 +1,22 @@
+// Shared set-up of the e2e scripts: launch headless Chromium, open a page, and collect console
+// errors, page errors and failed requests so that each script can assert there were none.
+
+import { chromium } from "playwright-core";
+
+// Launches Chromium with `args` (plus the quiet defaults) and opens a 1320×900 page.
+// `waitTimeout` is the default timeout of `waitFor`.
+export async function openPage(args, waitTimeout) {
+  const browser = await chromium.launch({
+    executablePath: process.env.CHROMIUM || "/usr/bin/chromium",
+    args: ["--no-sandbox", ...args, "--disable-background-networking", "--disable-component-update",
+      "--disable-sync", "--no-first-run", "--disable-quic"],
+  });
+  const page = await browser.newPage({ viewport: { width: 1320, height: 900 } });
+  const problems = [];
+  page.on("console", (m) => { if (m.type() === "error") problems.push(`console: ${m.text()}`); });
+  page.on("pageerror", (e) => problems.push(`pageerror: ${e.message}`));
+  page.on("requestfailed", (r) => problems.push(`request failed: ${r.url()}`));
+  const state = () => page.evaluate(() => window.tr2.state());
+  const waitFor = (fn, arg, timeout = waitTimeout) => page.waitForFunction(fn, arg, { timeout, polling: 50 });
+  return { browser, page, problems, state, waitFor };
+}
