@@ -136,7 +136,9 @@ pub fn train(args: &TrainArgs, out: &mut dyn Write, stop: Arc<AtomicBool>, on_ep
         write_atomic(&dir.join("config.toml"), toml::to_string_pretty(&cfg)?.as_bytes())?;
         std::fs::write(dir.join("metrics.csv"), format!("{CSV_HEADER}\n"))?;
         std::fs::write(dir.join("metrics.jsonl"), "")?;
-        (Trainer::new(cfg, &device).map_err(anyhow::Error::msg)?, Best::default())
+        let mut trainer = Trainer::new(cfg, &device).map_err(anyhow::Error::msg)?;
+        warm_start(&mut trainer, dir, out)?;
+        (trainer, Best::default())
     };
     let total = trainer.config().ppo.epochs;
     let last = args.max_epochs.map_or(total, |m| (trainer.epoch() + m).min(total));
@@ -189,6 +191,38 @@ pub fn train(args: &TrainArgs, out: &mut dyn Write, stop: Arc<AtomicBool>, on_ep
         dir.display()
     )?;
     Ok(())
+}
+
+/// Runs the config's warm start (if any) before the first epoch; its rounds go to `warm_start.jsonl`.
+/// Nothing is committed until epoch 1, so a run stopped here starts over.
+fn warm_start(trainer: &mut Trainer, dir: &Path, out: &mut dyn Write) -> Result<()> {
+    if trainer.config().warm_start.is_none() {
+        return Ok(());
+    }
+    let path = dir.join("warm_start.jsonl");
+    std::fs::write(&path, "")?;
+    let mut failed = None;
+    trainer
+        .warm_start(&mut |r| {
+            let line = serde_json::to_string(r).map(|l| l + "\n").map_err(anyhow::Error::from);
+            let res = line.and_then(|l| append(&path, &l)).and_then(|()| {
+                writeln!(
+                    out,
+                    "warm start round {}: {} samples, success {:.1}%, mse {:.4}, log_std {:?}",
+                    r.round,
+                    r.samples,
+                    100.0 * r.success_rate,
+                    r.mse,
+                    r.log_std
+                )
+                .map_err(anyhow::Error::from)
+            });
+            if let Err(e) = res {
+                failed.get_or_insert(e);
+            }
+        })
+        .map_err(anyhow::Error::msg)?;
+    failed.map_or(Ok(()), Err)
 }
 
 fn append(path: &Path, line: &str) -> Result<()> {
@@ -254,13 +288,24 @@ mod tests {
 
     #[test]
     fn every_shipped_config_resolves() {
-        for task in ["box-pusher", "couch"] {
-            for name in ["gpt2", "lstm", "gc", "sgc"] {
-                let p = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("configs/{task}-{name}.toml"));
-                let cfg = load_config(&p, &[], None).unwrap_or_else(|e| panic!("{task}-{name}: {e:#}"));
-                assert_eq!(cfg.ppo.steps_per_epoch, 20_000);
-            }
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs");
+        let mut n = 0;
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let p = entry.unwrap().path();
+            let cfg = load_config(&p, &[], None).unwrap_or_else(|e| panic!("{}: {e:#}", p.display()));
+            assert_eq!(cfg.ppo.steps_per_epoch, 20_000, "{}", p.display());
+            n += 1;
         }
+        assert!(n >= 13, "only {n} configs in {}", dir.display());
+    }
+
+    #[test]
+    fn a_warm_start_section_is_validated() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/box-pusher-gpt2-warm.toml");
+        let e = format!("{:#}", load_config(&path, &["warm_start.rounds=0".into()], None).unwrap_err());
+        assert!(e.contains("warm_start.rounds"), "{e}");
+        let cfg = load_config(&path, &[], None).unwrap();
+        assert!(cfg.warm_start.is_some() && cfg.ppo.critic_warmup > 0);
     }
 
     #[test]

@@ -177,6 +177,14 @@ impl ActorCritic {
         })
     }
 
+    /// The same networks with `log_std` replaced (the parameter keeps its id, so optimiser state still applies).
+    pub fn with_log_std(mut self, log_std: Tensor<1>) -> Self {
+        let grad = self.log_std.val().is_require_grad();
+        let id = self.log_std.id;
+        self.log_std = Param::initialized(id, if grad { log_std.require_grad() } else { log_std });
+        self
+    }
+
     /// The log standard deviation `[A]`.
     pub fn log_std(&self) -> Tensor<1> {
         self.log_std.val()

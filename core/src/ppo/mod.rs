@@ -6,6 +6,7 @@
 //! minibatches whose samples share one prefix per distinct plan. The trainer takes
 //! a burn `Device` and knows nothing of files or threads beyond rayon.
 
+pub mod clone;
 pub mod math;
 
 use burn::module::Module;
@@ -48,6 +49,10 @@ pub struct PpoConfig {
     pub kl_stop: f32,
     /// Epochs of a full run.
     pub epochs: usize,
+    /// Epochs at the start of a run in which only the critic learns (a warm-started actor waits
+    /// for values that fit it); 0 in the paper's settings.
+    #[serde(default)]
+    pub critic_warmup: usize,
 }
 
 impl Default for PpoConfig {
@@ -64,6 +69,7 @@ impl Default for PpoConfig {
             target_kl: 0.15,
             kl_stop: 1.5,
             epochs: 2000,
+            critic_warmup: 0,
         }
     }
 }
@@ -80,12 +86,18 @@ pub struct TrainConfig {
     pub model: ModelConfig,
     /// PPO settings.
     pub ppo: PpoConfig,
+    /// Clone the oracle into the actor before the first epoch (not in the paper; see [`clone`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub warm_start: Option<clone::WarmStartConfig>,
 }
 
 impl TrainConfig {
     /// Checks values and divisibility against each other and against the task; names the field.
     pub fn validate(&self) -> Result<(), String> {
         self.model.validate()?;
+        if let Some(ws) = &self.warm_start {
+            ws.validate()?;
+        }
         let p = &self.ppo;
         let t = task::make(&self.task).map_err(|e| e.to_string())?;
         if p.n_envs == 0 || p.steps_per_epoch == 0 || p.minibatch == 0 || p.passes == 0 {
@@ -206,6 +218,7 @@ fn host(t: Tensor<1>) -> Vec<f32> {
 type Collected = (Buffer, Vec<Vec<Vec<f32>>>, EpochEpisodes);
 
 /// The epoch's transitions, sample `s = t·n_envs + env`.
+#[derive(Default)]
 struct Buffer {
     frames: Vec<f32>,
     mask: Vec<bool>,
@@ -551,7 +564,9 @@ impl Trainer {
                 kl += mb_kl as f64;
                 cf += clipfrac as f64;
                 count += 1;
-                self.net = self.optim.step(p.lr, self.net.clone(), p_grads);
+                if self.epoch >= p.critic_warmup {
+                    self.net = self.optim.step(p.lr, self.net.clone(), p_grads);
+                }
                 self.net = self.optim.step(p.lr, self.net.clone(), v_grads);
             }
         }
@@ -681,8 +696,13 @@ mod tests {
             epochs: 10,
             ..Default::default()
         };
-        let cfg =
-            TrainConfig { task: "box-pusher".into(), seed: 1332, model: ModelConfig::box_pusher(Arch::Gpt2), ppo };
+        let cfg = TrainConfig {
+            task: "box-pusher".into(),
+            seed: 1332,
+            model: ModelConfig::box_pusher(Arch::Gpt2),
+            ppo,
+            warm_start: None,
+        };
         let mut trainer = Trainer::new(cfg.clone(), &device).unwrap();
         let before = eval_return(&trainer.net.valid(), &cfg.model, &device);
         for _ in 0..cfg.ppo.epochs {
@@ -698,7 +718,13 @@ mod tests {
     fn the_update_recomputes_the_rollout_log_probs() {
         let device = Device::flex();
         let ppo = PpoConfig { n_envs: 4, steps_per_epoch: 1200, minibatch: 300, ..Default::default() };
-        let cfg = TrainConfig { task: "box-pusher".into(), seed: 5, model: ModelConfig::box_pusher(Arch::Gpt2), ppo };
+        let cfg = TrainConfig {
+            task: "box-pusher".into(),
+            seed: 5,
+            model: ModelConfig::box_pusher(Arch::Gpt2),
+            ppo,
+            warm_start: None,
+        };
         let mut trainer = Trainer::new(cfg.clone(), &device).unwrap();
         let (buf, plans, _) = trainer.collect().unwrap();
         let idx: Vec<usize> = (0..buf.logp.len()).step_by(7).collect();
@@ -719,6 +745,7 @@ mod tests {
             seed: 0,
             model: ModelConfig::box_pusher(Arch::Gpt2),
             ppo: PpoConfig::default(),
+            warm_start: None,
         };
         good.validate().unwrap();
         let bad = TrainConfig { ppo: PpoConfig { n_envs: 7, ..PpoConfig::default() }, ..good.clone() };
@@ -727,80 +754,5 @@ mod tests {
         bad.validate().unwrap();
         let bad = TrainConfig { model: ModelConfig { flat_dim: 7, ..ModelConfig::box_pusher(Arch::Gc) }, ..good };
         assert!(bad.validate().unwrap_err().contains("model.flat_dim"));
-    }
-
-    /// A diagnostic, not part of the suite (`cargo test --release -p tr2-core -- --ignored
-    /// behaviour_cloning --nocapture`): can TR²-GPT2, fed exactly as in PPO, imitate the Box
-    /// Pusher oracle? If it can, the model and its inputs are fine and a stalled PPO run is an
-    /// optimisation problem; if it cannot, the plumbing is suspect.
-    #[test]
-    #[ignore]
-    fn behaviour_cloning_the_oracle_on_box_pusher() {
-        let device = Device::flex();
-        let cfg = TrainConfig {
-            task: "box-pusher".into(),
-            seed: 3,
-            model: ModelConfig::box_pusher(Arch::Gpt2),
-            ppo: PpoConfig::default(),
-        };
-        let m = cfg.model.clone();
-        let mut trainer = Trainer::new(cfg.clone(), &device).unwrap();
-        // Oracle episodes from training seeds, recorded as the PPO buffer records them.
-        let mut buf = Buffer {
-            frames: Vec::new(),
-            mask: Vec::new(),
-            flat: Vec::new(),
-            actions: Vec::new(),
-            logp: Vec::new(),
-            plan_id: Vec::new(),
-            traj: Vec::new(),
-        };
-        let mut plans = Vec::new();
-        let traj_cfg = TrajConfig { k: m.k, prev_action: m.prev_action, early_success: true };
-        for ep in 0..300u64 {
-            let mut env = TrajectoryEnv::new(task::make("box-pusher").unwrap(), traj_cfg.clone());
-            let mut obs = env.reset(TRAIN_SEED_BASE + ep).unwrap();
-            let mut oracle = env.task().oracle();
-            plans.push(env.plan().tokens.clone());
-            loop {
-                let inp = gather_inputs(m.model, std::slice::from_ref(&env), std::slice::from_ref(&obs));
-                let a = oracle.act(&env, &obs);
-                buf.frames.extend(inp.frames);
-                buf.mask.extend(inp.mask);
-                buf.actions.extend(a.iter().map(|x| x.clamp(-1.0, 1.0)));
-                buf.plan_id.push(plans.len() - 1);
-                let (next, r) = env.step(&a).unwrap();
-                obs = next;
-                if r.terminated || r.truncated {
-                    break;
-                }
-            }
-        }
-        let total = buf.plan_id.len();
-        eprintln!("{total} oracle samples from {} episodes", plans.len());
-        let mut rng = crate::rng(9);
-        let mut order: Vec<usize> = (0..total).collect();
-        for step in 0..1500 {
-            if step % (total / 256) == 0 {
-                order.shuffle(&mut rng);
-            }
-            let start = (step % (total / 256)) * 256;
-            let idx = &order[start..start + 256];
-            let batch = buf.minibatch(idx, &plans, &m, &device);
-            let net = &trainer.net;
-            let loss = (net.actor_mean(&batch.plans, &batch.input) - batch.actions).powi_scalar(2).mean();
-            if step % 500 == 0 {
-                eprintln!("step {step}: mse {:.4}", host(loss.clone().inner())[0]);
-            }
-            let grads = GradientsParams::from_grads(loss.backward(), net);
-            trainer.net = trainer.optim.step(1e-3, trainer.net.clone(), grads);
-        }
-        let net = trainer.net.valid();
-        let traj = TrajConfig::for_policy(&m);
-        let make = |_: &TrajectoryEnv| -> Box<dyn Controller> {
-            Box::new(PolicyController::new(net.clone(), m.clone(), &device))
-        };
-        let report = evaluate("box-pusher", &traj, 64, 0, &EpisodeOptions::default(), &make).unwrap().0;
-        eprintln!("behaviour-cloned TR²-GPT2 on box-pusher, seeds 0..64: {:.1}%", 100.0 * report.success_rate);
     }
 }

@@ -1,0 +1,309 @@
+//! Warm start: clone the task's scripted oracle into the actor before PPO (DAgger).
+//!
+//! This is not in the paper, which trains TR² by PPO alone. It is an option
+//! (`[warm_start]` in a run's config) for CPU budgets far below the paper's 40 M
+//! steps: round 0 records the oracle's own episodes; each later round lets the
+//! actor drive (the oracle's action is still the label, and it still takes over
+//! with probability `0.5^round`), so the data covers the states the actor
+//! reaches by its own mistakes. The actor's mean is fitted by MSE on the whole
+//! aggregate; its `log_std` is then set to the per-dimension RMS residual, the
+//! Gaussian maximum-likelihood value, capped at the config's initial value.
+
+use burn::module::Module;
+use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
+use burn::tensor::{Tensor, TensorData};
+use rand::RngExt;
+use rand::seq::SliceRandom;
+use serde::{Deserialize, Serialize};
+
+use super::{Buffer, Trainer, gather_inputs, host, prefill, step_input};
+use crate::controller::Controller;
+use crate::rollout::TRAIN_SEED_BASE;
+use crate::task;
+use crate::traj_env::{TrajConfig, TrajectoryEnv};
+
+/// Settings of the DAgger warm start (all rounds together take `rounds · episodes` episodes).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WarmStartConfig {
+    /// Data-collection rounds; round 0 is the oracle alone.
+    pub rounds: usize,
+    /// Episodes per round.
+    pub episodes: usize,
+    /// Adam steps on the aggregate after each round.
+    pub steps: usize,
+    /// Samples per Adam step.
+    pub batch: usize,
+    /// Adam learning rate of the cloning steps.
+    pub lr: f64,
+}
+
+impl WarmStartConfig {
+    /// Checks the values; names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.rounds == 0 || self.episodes == 0 || self.steps == 0 || self.batch == 0 {
+            return Err("warm_start.rounds, episodes, steps and batch must be at least 1".into());
+        }
+        if !self.lr.is_finite() || self.lr <= 0.0 {
+            return Err("warm_start.lr must be a finite number > 0".into());
+        }
+        Ok(())
+    }
+}
+
+/// What one warm-start round measured.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RoundReport {
+    /// Round index (0 = oracle only).
+    pub round: usize,
+    /// Samples in the aggregate after this round.
+    pub samples: usize,
+    /// Fraction of this round's episodes that succeeded (driven by the mixture).
+    pub success_rate: f64,
+    /// MSE of the actor's mean on the aggregate's last minibatches, after fitting.
+    pub mse: f64,
+    /// The actor's `log_std` after the round.
+    pub log_std: Vec<f32>,
+}
+
+/// Seeds of warm-start episodes: a block of the training range no PPO epoch reaches first.
+fn seed_of(run_seed: u64, round: usize, episode: usize) -> u64 {
+    TRAIN_SEED_BASE + (1 << 61) + (run_seed % (1 << 20)) * (1 << 32) + (round as u64) * (1 << 24) + episode as u64
+}
+
+impl Trainer {
+    /// Runs the warm start of the run's config (if any) on the actor; `on_round` sees each round.
+    pub fn warm_start(&mut self, on_round: &mut dyn FnMut(&RoundReport)) -> Result<Vec<RoundReport>, String> {
+        let Some(ws) = self.cfg.warm_start.clone() else { return Ok(Vec::new()) };
+        ws.validate()?;
+        let n = self.cfg.ppo.n_envs;
+        let mut buf = Buffer::default();
+        let mut plans: Vec<Vec<Vec<f32>>> = Vec::new();
+        let mut rng = crate::rng(self.cfg.seed ^ 0xc10e);
+        // Its own Adam: PPO starts with fresh optimiser state, as the reference's fine-tune stage does.
+        let mut optim: ModuleOptimizer = AdamConfig::new().init();
+        let mut reports = Vec::new();
+        for round in 0..ws.rounds {
+            let takeover = 0.5f64.powi(round as i32);
+            let mut successes = 0usize;
+            for first in (0..ws.episodes).step_by(n) {
+                let count = n.min(ws.episodes - first);
+                let seeds: Vec<u64> = (first..first + count).map(|e| seed_of(self.cfg.seed, round, e)).collect();
+                successes += self.record(&seeds, takeover, &mut rng, &mut buf, &mut plans)?;
+            }
+            let mse = self.fit(&ws, &buf, &plans, &mut optim, &mut rng);
+            let report = RoundReport {
+                round,
+                samples: buf.plan_id.len(),
+                success_rate: successes as f64 / ws.episodes as f64,
+                mse,
+                log_std: host(self.net.log_std().inner()),
+            };
+            on_round(&report);
+            reports.push(report);
+        }
+        Ok(reports)
+    }
+
+    /// Plays one episode per seed side by side; records every step with the oracle's action as
+    /// label, executing it with probability `takeover` and the actor's mean otherwise. Returns the successes.
+    fn record(
+        &self,
+        seeds: &[u64],
+        takeover: f64,
+        rng: &mut crate::Rng,
+        buf: &mut Buffer,
+        plans: &mut Vec<Vec<Vec<f32>>>,
+    ) -> Result<usize, String> {
+        let m = &self.cfg.model;
+        let infer = self.device.clone().inner();
+        let net = self.net.valid();
+        let traj_cfg = TrajConfig { k: m.k, prev_action: m.prev_action, early_success: true };
+        let mut envs = Vec::with_capacity(seeds.len());
+        let mut obs = Vec::with_capacity(seeds.len());
+        let mut oracles: Vec<Box<dyn Controller>> = Vec::with_capacity(seeds.len());
+        for &seed in seeds {
+            let mut env = TrajectoryEnv::new(task::make(&self.cfg.task).map_err(|e| e.to_string())?, traj_cfg.clone());
+            obs.push(env.reset(seed).map_err(|e| e.to_string())?);
+            oracles.push(env.task().oracle());
+            envs.push(env);
+        }
+        let mut versions: Vec<u64> = obs.iter().map(|o| o.plan_version).collect();
+        let mut plan_of: Vec<usize> = Vec::with_capacity(seeds.len());
+        for env in &envs {
+            plans.push(env.plan().tokens.clone());
+            plan_of.push(plans.len() - 1);
+        }
+        let mut cache = prefill(&net, plans, &plan_of, &infer);
+        let mut live: Vec<bool> = vec![true; seeds.len()];
+        let mut successes = 0;
+        while live.iter().any(|&l| l) {
+            let means = if takeover < 1.0 {
+                let inp = gather_inputs(m.model, &envs, &obs);
+                let out = net.forward(&cache, &step_input(m, inp, (0..envs.len()).collect(), &infer), false);
+                out.mean.into_data().iter::<f32>().collect::<Vec<f32>>()
+            } else {
+                Vec::new()
+            };
+            for i in 0..envs.len() {
+                if !live[i] {
+                    continue;
+                }
+                let label: Vec<f32> = oracles[i].act(&envs[i], &obs[i]).iter().map(|a| a.clamp(-1.0, 1.0)).collect();
+                let inp = gather_inputs(m.model, std::slice::from_ref(&envs[i]), std::slice::from_ref(&obs[i]));
+                buf.frames.extend(inp.frames);
+                buf.mask.extend(inp.mask);
+                buf.flat.extend(inp.flat);
+                buf.actions.extend_from_slice(&label);
+                buf.plan_id.push(plan_of[i]);
+                let action = if rng.random::<f64>() < takeover {
+                    label
+                } else {
+                    means[i * m.act_dim..(i + 1) * m.act_dim].to_vec()
+                };
+                let (next, r) = envs[i].step(&action).map_err(|e| e.to_string())?;
+                obs[i] = next;
+                if r.terminated || r.truncated {
+                    live[i] = false;
+                    successes += r.info.success as usize;
+                }
+            }
+            // A part switch or re-plan changes the plan mid-episode; later samples refer to the new one.
+            let changed: Vec<usize> =
+                (0..envs.len()).filter(|&i| live[i] && obs[i].plan_version != versions[i]).collect();
+            for &i in &changed {
+                versions[i] = obs[i].plan_version;
+                plans.push(envs[i].plan().tokens.clone());
+                plan_of[i] = plans.len() - 1;
+            }
+            if !changed.is_empty() {
+                cache = prefill(&net, plans, &plan_of, &infer);
+            }
+        }
+        Ok(successes)
+    }
+
+    /// Fits the actor's mean to the labels (MSE, Adam), then sets `log_std` to the RMS residual.
+    /// Returns the mean MSE of the last tenth of the steps.
+    fn fit(
+        &mut self,
+        ws: &WarmStartConfig,
+        buf: &Buffer,
+        plans: &[Vec<Vec<f32>>],
+        optim: &mut ModuleOptimizer,
+        rng: &mut crate::Rng,
+    ) -> f64 {
+        let m = self.cfg.model.clone();
+        let total = buf.plan_id.len();
+        let batch = ws.batch.min(total);
+        let mut order = plan_chunked_order(&buf.plan_id, rng);
+        let mut cursor = 0;
+        let tail = (ws.steps / 10).max(1);
+        let mut sq = vec![0.0f64; m.act_dim];
+        let mut counted = 0usize;
+        for step in 0..ws.steps {
+            if cursor + batch > total {
+                order = plan_chunked_order(&buf.plan_id, rng);
+                cursor = 0;
+            }
+            let idx = &order[cursor..cursor + batch];
+            cursor += batch;
+            let mb = buf.minibatch(idx, plans, &m, &self.device);
+            let err = self.net.actor_mean(&mb.plans, &mb.input) - mb.actions;
+            if step + tail >= ws.steps {
+                let e: Vec<f32> = err.clone().inner().into_data().iter::<f32>().collect();
+                for (j, v) in e.iter().enumerate() {
+                    sq[j % m.act_dim] += (*v as f64).powi(2);
+                }
+                counted += batch;
+            }
+            let loss = err.powi_scalar(2).mean();
+            let grads = GradientsParams::from_grads(loss.backward(), &self.net);
+            self.net = optim.step(ws.lr, self.net.clone(), grads);
+        }
+        let per_dim: Vec<f32> = sq.iter().map(|s| (s / counted.max(1) as f64) as f32).collect();
+        let log_std: Vec<f32> = per_dim.iter().map(|v| (0.5 * v.max(1e-8).ln()).clamp(-3.0, m.log_std_init)).collect();
+        let device = self.device.clone();
+        self.net = self.net.clone().with_log_std(Tensor::from_data(TensorData::new(log_std, [m.act_dim]), &device));
+        per_dim.iter().map(|&v| v as f64).sum::<f64>() / m.act_dim as f64
+    }
+}
+
+/// Samples taken together from one plan in a cloning minibatch.
+const SAMPLES_PER_PLAN: usize = 16;
+
+/// A random order of all samples in which runs of [`SAMPLES_PER_PLAN`] share a plan, so that a
+/// minibatch computes a few plan prefixes rather than one per sample (cloning data holds
+/// hundreds of short episodes, each its own plan; the prefill would dominate otherwise).
+fn plan_chunked_order(plan_id: &[usize], rng: &mut crate::Rng) -> Vec<usize> {
+    let mut by_plan: std::collections::BTreeMap<usize, Vec<usize>> = std::collections::BTreeMap::new();
+    for (s, &p) in plan_id.iter().enumerate() {
+        by_plan.entry(p).or_default().push(s);
+    }
+    let mut chunks: Vec<Vec<usize>> = Vec::new();
+    for mut samples in by_plan.into_values() {
+        samples.shuffle(rng);
+        chunks.extend(samples.chunks(SAMPLES_PER_PLAN).map(<[usize]>::to_vec));
+    }
+    chunks.shuffle(rng);
+    chunks.concat()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{Arch, ModelConfig};
+    use crate::ppo::{PpoConfig, TrainConfig};
+    use burn::tensor::Device;
+
+    #[test]
+    fn a_warm_start_fits_the_oracle_and_narrows_the_policy() {
+        let ws = WarmStartConfig { rounds: 2, episodes: 8, steps: 150, batch: 128, lr: 1e-3 };
+        let cfg = TrainConfig {
+            task: "box-pusher".into(),
+            seed: 4,
+            model: ModelConfig::box_pusher(Arch::Gpt2),
+            ppo: PpoConfig { n_envs: 4, steps_per_epoch: 400, minibatch: 100, ..PpoConfig::default() },
+            warm_start: Some(ws),
+        };
+        let mut trainer = Trainer::new(cfg, &Device::flex()).unwrap();
+        let mut seen = Vec::new();
+        let reports = trainer.warm_start(&mut |r| seen.push(r.round)).unwrap();
+        assert_eq!(seen, vec![0, 1]);
+        // Round 0 is the oracle driving: it solves these training seeds.
+        assert!(reports[0].success_rate >= 0.75, "oracle round: {:?}", reports[0]);
+        assert!(reports[1].samples > reports[0].samples);
+        // An untrained actor's tanh mean is far from the oracle's saturated pushes (MSE ≈ 0.5);
+        // a fitted one is not, and its log_std follows the residual below the initial -0.5.
+        assert!(reports[1].mse < 0.3, "{:?}", reports[1]);
+        assert!(reports[1].log_std.iter().all(|&l| (-3.0..-0.5).contains(&l)), "{:?}", reports[1]);
+    }
+
+    #[test]
+    fn the_cloning_order_is_a_permutation_in_runs_of_one_plan() {
+        let plan_id: Vec<usize> = (0..256).map(|s| s / 64).collect();
+        let order = plan_chunked_order(&plan_id, &mut crate::rng(1));
+        let mut sorted = order.clone();
+        sorted.sort_unstable();
+        assert_eq!(sorted, (0..256).collect::<Vec<_>>());
+        let distinct = |w: &[usize]| w.iter().map(|&s| plan_id[s]).collect::<std::collections::BTreeSet<_>>().len();
+        assert!(order.chunks(16).all(|w| distinct(w) == 1));
+        assert!(order.chunks(64).any(|w| distinct(w) > 1), "chunks are shuffled across plans");
+    }
+
+    #[test]
+    fn seeds_stay_apart_from_eval_and_between_rounds() {
+        let a = seed_of(1332, 0, 0);
+        assert!(a >= TRAIN_SEED_BASE);
+        assert_ne!(seed_of(1332, 1, 0), a);
+        assert_ne!(seed_of(1332, 0, 1), a);
+    }
+
+    #[test]
+    fn bad_warm_start_values_are_named() {
+        let ws = WarmStartConfig { rounds: 0, episodes: 1, steps: 1, batch: 1, lr: 1e-3 };
+        assert!(ws.validate().unwrap_err().contains("warm_start.rounds"));
+        let ws = WarmStartConfig { rounds: 1, episodes: 1, steps: 1, batch: 1, lr: f64::NAN };
+        assert!(ws.validate().unwrap_err().contains("warm_start.lr"));
+    }
+}
