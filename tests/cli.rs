@@ -166,6 +166,37 @@ fn train_resume_and_eval_a_checkpoint() {
 }
 
 #[test]
+fn a_warm_started_run_logs_its_rounds_then_trains() {
+    let dir = std::env::temp_dir().join(format!("tr2-warm-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    let config = concat!(env!("CARGO_MANIFEST_DIR"), "/../server/configs/box-pusher-gpt2-warm.toml");
+    let run_s = dir.to_str().unwrap();
+    let mut args = vec!["train", "--config", config, "--run-dir", run_s, "--no-progress", "--max-epochs", "1"];
+    for set in [
+        "ppo.n_envs=2",
+        "ppo.steps_per_epoch=400",
+        "ppo.minibatch=200",
+        "ppo.critic_warmup=1",
+        "warm_start.rounds=2",
+        "warm_start.episodes=4",
+        "warm_start.steps=20",
+        "warm_start.batch=64",
+    ] {
+        args.extend(["--set", set]);
+    }
+    let out = tr2(&args).unwrap();
+    assert!(out.contains("warm start round 1:") && out.contains("done after epoch 1"), "{out}");
+    let rounds = std::fs::read_to_string(dir.join("warm_start.jsonl")).unwrap();
+    let last: Value = serde_json::from_str(rounds.lines().last().unwrap()).unwrap();
+    assert_eq!(last["round"], 1);
+    assert!(last["samples"].as_u64().unwrap() > 0 && last["log_std"].as_array().unwrap().len() == 2);
+    // A resumed run goes on from its checkpoint and does not clone again.
+    let out = tr2(&["train", "--run-dir", run_s, "--resume", "--no-progress", "--max-epochs", "1"]).unwrap();
+    assert!(out.contains("done after epoch 2") && !out.contains("warm start"), "{out}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
 fn the_intervention_table_has_a_row_per_knock_count() {
     let out = tr2(&[
         "eval",

@@ -208,12 +208,13 @@ fn warm_start(trainer: &mut Trainer, dir: &Path, out: &mut dyn Write) -> Result<
             let res = line.and_then(|l| append(&path, &l)).and_then(|()| {
                 writeln!(
                     out,
-                    "warm start round {}: {} samples, success {:.1}%, mse {:.4}, log_std {:?}",
+                    "warm start round {}: {} samples, success {:.1}%, mse {:.4}, log_std {:?}, {:.0} s",
                     r.round,
                     r.samples,
                     100.0 * r.success_rate,
                     r.mse,
-                    r.log_std
+                    r.log_std,
+                    r.wall_s
                 )
                 .map_err(anyhow::Error::from)
             });

@@ -64,6 +64,9 @@ pub struct RoundReport {
     pub mse: f64,
     /// The actor's `log_std` after the round.
     pub log_std: Vec<f32>,
+    /// Wall-clock seconds since the warm start began, this round included.
+    #[serde(default)]
+    pub wall_s: f64,
 }
 
 /// Seeds of warm-start episodes: a block of the training range no PPO epoch reaches first.
@@ -82,6 +85,7 @@ impl Trainer {
         let mut rng = crate::rng(self.cfg.seed ^ 0xc10e);
         // Its own Adam: PPO starts with fresh optimiser state, as the reference's fine-tune stage does.
         let mut optim: ModuleOptimizer = AdamConfig::new().init();
+        let start = web_time::Instant::now();
         let mut reports = Vec::new();
         for round in 0..ws.rounds {
             let takeover = 0.5f64.powi(round as i32);
@@ -98,6 +102,7 @@ impl Trainer {
                 success_rate: successes as f64 / ws.episodes as f64,
                 mse,
                 log_std: host(self.net.log_std().inner()),
+                wall_s: start.elapsed().as_secs_f64(),
             };
             on_round(&report);
             reports.push(report);

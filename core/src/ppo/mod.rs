@@ -712,6 +712,27 @@ mod tests {
         assert!(after > 45.0 && after > before + 15.0, "return before {before:.1}, after {after:.1}");
     }
 
+    #[test]
+    fn during_the_critic_warmup_only_the_critic_learns() {
+        let device = Device::flex();
+        let ppo = PpoConfig { n_envs: 4, steps_per_epoch: 400, minibatch: 200, critic_warmup: 1, ..Default::default() };
+        let cfg = TrainConfig {
+            task: "box-pusher".into(),
+            seed: 6,
+            model: ModelConfig::box_pusher(Arch::Gpt2),
+            ppo,
+            warm_start: None,
+        };
+        let mut trainer = Trainer::new(cfg, &device).unwrap();
+        let log_std = |t: &Trainer| host(t.net.log_std().inner());
+        let start = log_std(&trainer);
+        let m1 = trainer.run_epoch().unwrap();
+        assert_eq!(log_std(&trainer), start, "the actor moved during the warm-up");
+        assert!(m1.value_loss > 0.0);
+        trainer.run_epoch().unwrap();
+        assert_ne!(log_std(&trainer), start, "the actor never moved after it");
+    }
+
     /// The update must see exactly what the rollout saw: before any step, every sample's
     /// log-prob recomputed through the shared-prefix training path equals the stored one.
     #[test]
