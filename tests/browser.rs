@@ -15,7 +15,7 @@ use tr2_core::traj_env::{TrajConfig, TrajectoryEnv};
 use tr2_server::http::{AppState, app};
 use tr2_server::webbuild;
 
-const POLICY: &str = "box-pusher-gpt2/best_return.safetensors";
+const POLICY: &str = "box-pusher-gpt2-warm/best_return.safetensors";
 const COUCH_POLICY: &str = "couch-gpt2/best_return.safetensors";
 
 fn root() -> PathBuf {
