@@ -77,8 +77,8 @@ fn seed_of(run_seed: u64, round: usize, episode: usize) -> u64 {
 impl Trainer {
     /// Runs the warm start of the run's config (if any) on the actor; `on_round` sees each round.
     pub fn warm_start(&mut self, on_round: &mut dyn FnMut(&RoundReport)) -> Result<Vec<RoundReport>, String> {
+        // `Trainer::new` validated the config, warm start included.
         let Some(ws) = self.cfg.warm_start.clone() else { return Ok(Vec::new()) };
-        ws.validate()?;
         let n = self.cfg.ppo.n_envs;
         let mut buf = Buffer::default();
         let mut plans: Vec<Vec<Vec<f32>>> = Vec::new();
@@ -143,8 +143,15 @@ impl Trainer {
         let mut live: Vec<bool> = vec![true; seeds.len()];
         let mut successes = 0;
         while live.iter().any(|&l| l) {
+            // One gather per step: its rows are the recorded samples and, when the actor drives, its input.
+            let inp = gather_inputs(m.model, &envs, &obs);
+            let (fw, flat_w) = (m.k * m.frame_dim(), if inp.flat.is_empty() { 0 } else { m.flat_dim });
+            for i in (0..envs.len()).filter(|&i| live[i]) {
+                buf.frames.extend_from_slice(&inp.frames[i * fw..(i + 1) * fw]);
+                buf.mask.extend_from_slice(&inp.mask[i * m.k..(i + 1) * m.k]);
+                buf.flat.extend_from_slice(&inp.flat[i * flat_w..(i + 1) * flat_w]);
+            }
             let means = if takeover < 1.0 {
-                let inp = gather_inputs(m.model, &envs, &obs);
                 let out = net.forward(&cache, &step_input(m, inp, (0..envs.len()).collect(), &infer), false);
                 out.mean.into_data().iter::<f32>().collect::<Vec<f32>>()
             } else {
@@ -155,10 +162,6 @@ impl Trainer {
                     continue;
                 }
                 let label: Vec<f32> = oracles[i].act(&envs[i], &obs[i]).iter().map(|a| a.clamp(-1.0, 1.0)).collect();
-                let inp = gather_inputs(m.model, std::slice::from_ref(&envs[i]), std::slice::from_ref(&obs[i]));
-                buf.frames.extend(inp.frames);
-                buf.mask.extend(inp.mask);
-                buf.flat.extend(inp.flat);
                 buf.actions.extend_from_slice(&label);
                 buf.plan_id.push(plan_of[i]);
                 let action = if rng.random::<f64>() < takeover {
