@@ -1,14 +1,18 @@
-//! The scripted Couch Moving controller: follow the maze's path with a velocity
-//! controller, keep the couch's long axis along the path, and turn it round in
-//! a chamber when the coming corner needs its legs on the other side.
+//! The scripted Couch Moving controller: follow the plan with a velocity
+//! controller, keep the couch's long axis along it, and turn the couch round in
+//! a chamber when the plan's coming corner needs its legs on the other side.
+//!
+//! It reads only what a policy reads — the observation (position, heading, the
+//! 3×3 wall patch) and the plan — so that its actions can be cloned: a chamber
+//! is where the patch is all free, and the coming corner is the plan's next
+//! change of axis. It follows sketches as well as the heuristic plan.
 
 use super::Controller;
-use crate::env::couch::{Maze, cell_to_world, to_cell};
-use crate::plan;
+use crate::env::couch::to_cell;
 use crate::task::CouchTask;
 use crate::traj_env::{TrajObs, TrajectoryEnv};
 
-/// Drives the couch along the maze's path to the goal (it ignores sketches: it proves the maze solvable).
+/// Drives the couch along the plan to its end.
 #[derive(Clone, Debug)]
 pub struct CouchOracle {
     /// Cruise speed, cells per second.
@@ -19,11 +23,15 @@ pub struct CouchOracle {
     pub turn_gain: f32,
     /// Turn the couch round in a chamber when the coming corner needs it (off: keep the legs' side).
     pub turn_round: bool,
-    /// The maze's path in cells, densified to quarter cells; rebuilt when the plan (and so possibly the maze) changes.
+    /// The plan in cells, densified to quarter cells, with the axis each point moves along.
     path: Vec<[f32; 2]>,
+    axes: Vec<[i32; 2]>,
     /// Index into `path` of the last nearest point (progress only moves forward).
     progress: usize,
     plan_version: u64,
+    /// The chamber cell the couch is being turned round in, until its legs have changed side.
+    turning: Option<[f32; 2]>,
+    last_pos: Option<[f32; 2]>,
 }
 
 impl Default for CouchOracle {
@@ -34,8 +42,11 @@ impl Default for CouchOracle {
             turn_gain: 2.0,
             turn_round: true,
             path: Vec::new(),
+            axes: Vec::new(),
             progress: 0,
             plan_version: u64::MAX,
+            turning: None,
+            last_pos: None,
         }
     }
 }
@@ -45,100 +56,126 @@ fn wrap(a: f32) -> f32 {
     (a + std::f32::consts::PI).rem_euclid(t) - std::f32::consts::PI
 }
 
-/// The maze's own path (corner to corner, not the resampled plan, which cuts corners), in cells,
-/// densified to quarter cells so that the lookahead is smooth.
-fn maze_path(maze: &Maze) -> Vec<[f32; 2]> {
-    let Ok(full) = plan::couch::heuristic(maze, cell_to_world(maze.start())) else { return Vec::new() };
-    let mut path: Vec<[f32; 2]> = Vec::with_capacity(full.len() * 4);
-    for w in full.windows(2) {
-        let (a, b) = (to_cell([w[0][0], w[0][1]]), to_cell([w[1][0], w[1][1]]));
-        path.extend((0..4).map(|i| {
-            let s = i as f32 / 4.0;
-            [a[0] + (b[0] - a[0]) * s, a[1] + (b[1] - a[1]) * s]
-        }));
+/// The dominant axis of a step, as a unit grid direction.
+fn axis(d: [f32; 2]) -> [i32; 2] {
+    if d[0].abs() >= d[1].abs() { [d[0].signum() as i32, 0] } else { [0, d[1].signum() as i32] }
+}
+
+/// The plan (world units) in cells, made Manhattan and densified to quarter cells, with each
+/// point's axis of travel (the last point repeats the one before).
+///
+/// ε-resampling cuts every corner of the maze's path by up to ε (2.5 cells, more than a corridor's
+/// width), so a step that changes both coordinates is split at the corner it cut: the point that
+/// keeps the previous axis first.
+fn densify(plan: &[Vec<f32>]) -> (Vec<[f32; 2]>, Vec<[i32; 2]>) {
+    let cells: Vec<[f32; 2]> = plan.iter().map(|p| to_cell([p[0], p[1]])).collect();
+    let mut corners: Vec<[f32; 2]> = cells.first().copied().into_iter().collect();
+    let mut previous = None;
+    for w in cells.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let gap = [b[0] - a[0], b[1] - a[1]];
+        if gap[0].abs() > 0.3 && gap[1].abs() > 0.3 {
+            let along_x = previous.map_or(gap[0].abs() >= gap[1].abs(), |d: [i32; 2]| d[0] != 0);
+            corners.push(if along_x { [b[0], a[1]] } else { [a[0], b[1]] });
+            previous = Some(if along_x { [0, gap[1].signum() as i32] } else { [gap[0].signum() as i32, 0] });
+        } else {
+            previous = Some(axis(gap));
+        }
+        corners.push(b);
     }
-    path.push(to_cell([full[full.len() - 1][0], full[full.len() - 1][1]]));
-    path
+    let mut path: Vec<[f32; 2]> = Vec::with_capacity(plan.len() * 10);
+    let mut axes = Vec::with_capacity(plan.len() * 10);
+    for w in corners.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let gap = [b[0] - a[0], b[1] - a[1]];
+        let n = ((gap[0].abs() + gap[1].abs()) * 4.0).ceil() as usize;
+        for i in 0..n {
+            let s = i as f32 / n as f32;
+            path.push([a[0] + gap[0] * s, a[1] + gap[1] * s]);
+            axes.push(axis(gap));
+        }
+    }
+    if let Some(&last) = corners.last() {
+        path.push(last);
+        axes.push(axes.last().copied().unwrap_or([1, 0]));
+    }
+    (path, axes)
+}
+
+impl CouchOracle {
+    /// The side (+1: left of the path) the legs must be on for the first corner after `from`, if any.
+    fn coming_side(&self, from: usize) -> Option<f32> {
+        let d = self.axes[from];
+        let e = self.axes[from..].iter().find(|e| e[0] * d[0] + e[1] * d[1] == 0)?;
+        Some((d[0] * e[1] - d[1] * e[0]) as f32)
+    }
 }
 
 impl Controller for CouchOracle {
     fn act(&mut self, env: &TrajectoryEnv, obs: &TrajObs) -> Vec<f32> {
         let Some(task) = env.task().as_any().downcast_ref::<CouchTask>() else { return vec![0.0; 3] };
-        let couch = task.env();
-        let maze = couch.maze();
+        let cfg = task.env().config();
         if obs.plan_version != self.plan_version {
             self.plan_version = obs.plan_version;
             self.progress = 0;
-            self.path = maze_path(maze);
+            self.turning = None;
+            (self.path, self.axes) = densify(&env.plan().full);
         }
-        let path = &self.path;
-        if path.is_empty() {
+        if self.path.is_empty() {
             return vec![0.0; 3];
         }
-        let pos = to_cell(couch.position());
+        let o = &obs.obs;
+        let pos = to_cell([o[0], o[1]]);
+        let th = o[2].atan2(o[3]);
+        let legs = [o[3], o[2]];
+        let centre = [pos[0] - cfg.thickness * legs[0], pos[1] - cfg.thickness * legs[1]];
+        let v = self.last_pos.map_or([0.0; 2], |p| [(pos[0] - p[0]) / cfg.dt, (pos[1] - p[1]) / cfg.dt]);
+        self.last_pos = Some(pos);
+
+        let path = &self.path;
         let d2 = |p: &[f32; 2]| (p[0] - pos[0]).powi(2) + (p[1] - pos[1]).powi(2);
         let window = (self.progress..(self.progress + 24).min(path.len()))
             .min_by(|&i, &j| d2(&path[i]).total_cmp(&d2(&path[j])));
         self.progress = window.unwrap_or(self.progress);
-        let ahead = |cells: f32| path[(self.progress + (cells / 0.25) as usize).min(path.len() - 1)];
-        let target = ahead(self.lookahead);
+        let at = |cells: f32| (self.progress + (cells / 0.25) as usize).min(path.len() - 1);
+        let target = path[at(self.lookahead)];
         let tangent = {
-            let (a, b) = (ahead(0.5), ahead(2.0));
+            let (a, b) = (path[at(0.5)], path[at(2.0)]);
             let t = [b[0] - a[0], b[1] - a[1]];
             let n = (t[0] * t[0] + t[1] * t[1]).sqrt();
             if n < 1e-6 { None } else { Some([t[0] / n, t[1] / n]) }
         };
 
-        // Legs side: keep the side the couch has; after this walk's chamber, take the coming corner's side.
-        let (centre, th) = couch.pose();
-        let legs = [th.cos(), th.sin()];
-        let walk = (0..maze.dirs.len())
-            .min_by(|&a, &b| {
-                let dist = |k: usize| {
-                    let (s, e) = (maze.path[k], maze.path[k + 1]);
-                    let (lo, hi) = ([s[0].min(e[0]), s[1].min(e[1])], [s[0].max(e[0]), s[1].max(e[1])]);
-                    let dx = (lo[0] as f32 - pos[0]).max(pos[0] - hi[0] as f32).max(0.0);
-                    let dy = (lo[1] as f32 - pos[1]).max(pos[1] - hi[1] as f32).max(0.0);
-                    dx.max(dy)
-                };
-                dist(a).total_cmp(&dist(b))
-            })
-            .unwrap_or(0);
+        // A chamber's centre cell is the only place whose 3×3 patch holds no wall.
+        let in_chamber = o[4..13].iter().all(|&w| w < 0.5);
         let mut heading = th;
         let mut hold = None;
         if let Some(t) = tangent {
             let side_now = if t[0] * legs[1] - t[1] * legs[0] >= 0.0 { 1.0 } else { -1.0 };
-            let side = match couch.last_chamber() {
-                Some(k) if self.turn_round && k == walk && k + 1 < maze.dirs.len() => {
-                    let (d, e) = (maze.dirs[k], maze.dirs[k + 1]);
-                    (d[0] * e[1] - d[1] * e[0]) as f32
-                }
+            let side = match self.coming_side(self.progress) {
+                Some(s) if self.turn_round && (in_chamber || self.turning.is_some()) => s,
                 _ => side_now,
             };
             heading = t[1].atan2(t[0]) + side * std::f32::consts::FRAC_PI_2;
-            // Turning round needs the chamber: stay at its centre until the turn is done.
-            if side != side_now && couch.in_chamber(walk) {
-                let c = maze.chambers[walk];
-                hold = Some([c[0] as f32, c[1] as f32]);
-            }
+            // Turning round needs the chamber: stay at its centre until the legs have changed side.
+            self.turning =
+                if side != side_now { self.turning.or(Some([pos[0].round(), pos[1].round()])) } else { None };
+            hold = self.turning;
         }
         let err = wrap(heading - th);
-        let v = couch.velocity();
-        let (goal, speed) = match hold {
-            Some(c) => (c, 0.0),
+        let (goal, from, speed) = match hold {
+            Some(c) => (c, centre, 0.0),
             // Slow down while the couch is still turning into the path.
-            None => (target, self.speed / (1.0 + err.abs())),
+            None => (target, pos, self.speed / (1.0 + err.abs())),
         };
-        let from = if hold.is_some() { centre } else { pos };
         let gap = [goal[0] - from[0], goal[1] - from[1]];
         let n = (gap[0] * gap[0] + gap[1] * gap[1]).sqrt().max(1e-6);
         let v_want = if hold.is_some() {
             [gap[0] * 4.0, gap[1] * 4.0]
         } else {
-            [gap[0] / n * speed.min(n * 6.0), gap[1] / n * speed.min(n * 6.0)]
+            [gap[0] / n * speed.min(n * 8.0), gap[1] / n * speed.min(n * 8.0)]
         };
         // At steady state the couch moves at action × force / (mass × damping) cells per second.
-        let cfg = couch.config();
         let v_max = cfg.force / (cfg.mass * cfg.damping);
         let a = |i: usize| (v_want[i] / v_max + 0.08 * (v_want[i] - v[i])).clamp(-1.0, 1.0);
         vec![a(0), a(1), (self.turn_gain * err).clamp(-1.0, 1.0)]
