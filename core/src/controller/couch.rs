@@ -149,7 +149,7 @@ impl Controller for CouchOracle {
         // A chamber's centre cell is the only place whose 3×3 patch holds no wall.
         let in_chamber = o[4..13].iter().all(|&w| w < 0.5);
         let mut heading = th;
-        let mut hold = None;
+        let mut flipping = false;
         if let Some(t) = tangent {
             let side_now = if t[0] * legs[1] - t[1] * legs[0] >= 0.0 { 1.0 } else { -1.0 };
             let side = match self.coming_side(self.progress) {
@@ -157,12 +157,19 @@ impl Controller for CouchOracle {
                 _ => side_now,
             };
             heading = t[1].atan2(t[0]) + side * std::f32::consts::FRAC_PI_2;
-            // Turning round needs the chamber: stay at its centre until the legs have changed side.
-            self.turning =
-                if side != side_now { self.turning.or(Some([pos[0].round(), pos[1].round()])) } else { None };
-            hold = self.turning;
+            flipping = side != side_now;
         }
         let err = wrap(heading - th);
+        // Turning round needs the chamber: stay at its centre until the turn is done.
+        self.turning = if flipping || (self.turning.is_some() && err.abs() > 0.2) {
+            self.turning.or(Some([pos[0].round(), pos[1].round()]))
+        } else {
+            None
+        };
+        let hold = self.turning;
+        // A half turn could go either way; always going anticlockwise keeps the action a function
+        // of what the policy sees, so that it can be cloned.
+        let spin = if flipping { 1.0 } else { (self.turn_gain * err).clamp(-1.0, 1.0) };
         let (goal, from, speed) = match hold {
             Some(c) => (c, centre, 0.0),
             // Slow down while the couch is still turning into the path.
@@ -178,7 +185,7 @@ impl Controller for CouchOracle {
         // At steady state the couch moves at action × force / (mass × damping) cells per second.
         let v_max = cfg.force / (cfg.mass * cfg.damping);
         let a = |i: usize| (v_want[i] / v_max + 0.08 * (v_want[i] - v[i])).clamp(-1.0, 1.0);
-        vec![a(0), a(1), (self.turn_gain * err).clamp(-1.0, 1.0)]
+        vec![a(0), a(1), spin]
     }
 }
 
@@ -202,11 +209,78 @@ mod tests {
         assert!(short >= 0.9 && long >= 0.9, "short-3 {short}, long-5 {long}");
     }
 
+    /// It reads the plan, not the maze: a sketch that ends at the first chamber parks the couch there.
+    #[test]
+    fn the_oracle_follows_a_sketch_and_stops_where_it_ends() {
+        use crate::env::couch::cell_to_world;
+        let traj = TrajConfig { early_success: true, ..TrajConfig::default() };
+        let mut env = TrajectoryEnv::new(crate::task::make("couch-short-3").unwrap(), traj);
+        env.reset(3).unwrap();
+        let maze = env.task().as_any().downcast_ref::<CouchTask>().unwrap().env().maze().clone();
+        let (start, chamber) = (cell_to_world(maze.start()), cell_to_world(maze.chambers[0]));
+        let mut obs = env.reset_with_sketch(3, &[start, chamber]).unwrap();
+        let mut oracle = CouchOracle::default();
+        for _ in 0..80 {
+            obs = env.step(&oracle.act(&env, &obs)).unwrap().0;
+        }
+        let at = to_cell([obs.obs[0], obs.obs[1]]);
+        let c = maze.chambers[0];
+        let off = (at[0] - c[0] as f32).abs().max((at[1] - c[1] as f32).abs());
+        assert!(off < 1.0, "the couch is {off} cells from the sketch's end");
+    }
+
     /// The task's point: corners pass only with the legs inside the turn, so a driver that never
     /// turns the couch round in a chamber fails most mazes.
     #[test]
     fn without_turning_round_in_chambers_the_couch_gets_stuck() {
         let rate = oracle_rate("couch-short-3", 24, false);
         assert!(rate < 0.5, "success {rate} without turning round");
+    }
+}
+
+#[cfg(test)]
+mod debug_tmp {
+    use super::*;
+    use crate::traj_env::TrajConfig;
+
+    #[test]
+    #[ignore]
+    fn debug_clone() {
+        let device = burn::tensor::Device::flex();
+        let ck =
+            crate::model::checkpoint::Checkpoint::load(std::path::Path::new("/tmp/couch-clone.safetensors"), &device)
+                .unwrap();
+        for seed in 0..3u64 {
+            let traj = TrajConfig::for_policy(&ck.header.model);
+            let mut env = TrajectoryEnv::new(crate::task::make("couch-short-3").unwrap(), traj);
+            let mut obs = env.reset(seed).unwrap();
+            let mut pol = crate::controller::PolicyController::new(ck.net.clone(), ck.header.model.clone(), &device);
+            let mut c = CouchOracle::default();
+            let task = env.task().as_any().downcast_ref::<CouchTask>().unwrap();
+            let m = task.env().maze().clone();
+            println!("seed {seed} path {:?} chambers {:?}", m.path, m.chambers);
+            for step in 0..150 {
+                let a = pol.act(&env, &obs);
+                let l = c.act(&env, &obs);
+                let p = to_cell([obs.obs[0], obs.obs[1]]);
+                if step % 3 == 0 {
+                    println!(
+                        "{step}: p=({:.1},{:.1}) th={:.2} a={:.2?} label={:.2?} turning={}",
+                        p[0],
+                        p[1],
+                        obs.obs[2].atan2(obs.obs[3]),
+                        a,
+                        l,
+                        c.turning.is_some()
+                    );
+                }
+                let (o, r) = env.step(&a).unwrap();
+                obs = o;
+                if r.terminated || r.truncated {
+                    println!("end {step} success {}", r.info.success);
+                    break;
+                }
+            }
+        }
     }
 }
