@@ -3,6 +3,8 @@
 //! It reads the observation (hand, fingers, current block) and the plan's last
 //! state (home and the block's goal). Horizontal moves happen at a safe height
 //! so that the fingers clear every tower; a block that slips is picked up again.
+//! What to do next is read off the state (gripping? placed? above the block?),
+//! not remembered.
 
 use super::Controller;
 use crate::traj_env::{TrajObs, TrajectoryEnv};
@@ -11,31 +13,17 @@ use crate::traj_env::{TrajObs, TrajectoryEnv};
 const DROP: f32 = 0.093;
 /// Hand target offset per unit action (the env's reach).
 const REACH: f32 = 0.2;
-/// Steps to hold still while the fingers close or open.
-const GRIP_STEPS: u8 = 4;
+/// A finger opening (m) below this, with the block between the pads, is a grip (the pads stop at
+/// about 0.018 on a 4 cm block).
+const GRIPPING: f32 = 0.022;
+/// Fingers must open past this before the hand leaves a placed block.
+const OPEN: f32 = 0.035;
 
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Phase {
-    Approach,
-    Descend,
-    Close(u8),
-    Carry,
-    Release(u8),
-    Retreat,
-}
-
-/// A scripted pick-and-place controller for the stacking tasks.
-pub struct StackOracle {
-    phase: Phase,
-    plan_version: u64,
-    goal: Option<[f32; 3]>,
-}
-
-impl Default for StackOracle {
-    fn default() -> Self {
-        Self { phase: Phase::Approach, plan_version: u64::MAX, goal: None }
-    }
-}
+/// A scripted pick-and-place controller for the stacking tasks. It keeps no phase: each step's
+/// action is decided from the observation and the plan alone, so that it can be cloned (a phase
+/// the policy cannot see would make equal-looking states carry different labels).
+#[derive(Default)]
+pub struct StackOracle;
 
 fn d3(a: [f32; 3], b: [f32; 3]) -> f32 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
@@ -60,65 +48,41 @@ impl Controller for StackOracle {
         let end = &plan[plan.len() - 1];
         let home = [end[0], end[1], end[2]];
         let goal = [end[3], end[4], end[5]];
-        if obs.plan_version != self.plan_version {
-            self.plan_version = obs.plan_version;
-            // A re-plan for the same goal keeps the grasp; a new goal (next block) starts over.
-            if self.goal != Some(goal) {
-                self.phase = Phase::Approach;
-            }
-            self.goal = Some(goal);
-        }
         let o = &obs.obs;
         let hand = [o[0], o[1], o[2]];
+        let fingers = (o[6] + o[7]) / 2.0;
         let block = [o[10], o[11], o[12]];
         // Travel as high as the plan does, so that the matcher keeps up; never lower than the tower needs.
         let plan_top = plan.iter().map(|p| p[2]).fold(0.0f32, f32::max);
         let safe = (goal[2] + DROP + 0.12).max(plan_top.min(0.5));
         let site = [hand[0], hand[1], hand[2] - DROP];
-        let held = d3(site, block) < 0.015;
+        let between = d3(site, block) < 0.015;
+        let held = between && fingers < GRIPPING;
 
-        let (target, open) = match self.phase {
-            Phase::Approach => {
-                let above = [block[0], block[1], block[2] + DROP];
-                if dxy(hand, above) < 0.004 {
-                    self.phase = Phase::Descend;
-                }
-                (via_safe_height(hand, above, safe), true)
-            }
-            Phase::Descend => {
-                let at = [block[0], block[1], block[2] + DROP];
-                if d3(hand, at) < 0.004 {
-                    self.phase = Phase::Close(0);
-                }
-                (at, true)
-            }
-            Phase::Close(n) => {
-                self.phase = if n + 1 >= GRIP_STEPS { Phase::Carry } else { Phase::Close(n + 1) };
-                (hand, false)
-            }
-            Phase::Carry => {
-                if !held {
-                    self.phase = Phase::Approach;
-                    (hand, true)
-                } else {
-                    // Aim the block, not the hand, at the goal (it may sit off-centre in the fingers).
-                    let at = std::array::from_fn(|i| goal[i] + hand[i] - block[i] + if i == 2 { 0.003 } else { 0.0 });
-                    if d3(block, goal) < 0.006 {
-                        self.phase = Phase::Release(0);
-                    }
-                    (via_safe_height(hand, at, safe), false)
-                }
-            }
-            Phase::Release(n) => {
-                self.phase = if n + 1 >= GRIP_STEPS { Phase::Retreat } else { Phase::Release(n + 1) };
+        let (target, open) = if held {
+            if d3(block, goal) < 0.006 {
+                // Release in place.
                 (hand, true)
+            } else {
+                // Aim the block, not the hand, at the goal (it may sit off-centre in the fingers).
+                let at = std::array::from_fn(|i| goal[i] + hand[i] - block[i] + if i == 2 { 0.003 } else { 0.0 });
+                (via_safe_height(hand, at, safe), false)
             }
-            Phase::Retreat => {
-                if d3(block, goal) > 0.02 {
-                    // It fell off the goal: pick it up again.
-                    self.phase = Phase::Approach;
-                }
-                (via_safe_height(hand, home, safe), true)
+        } else if d3(block, goal) < 0.02 {
+            // Placed: let the fingers open fully before the hand leaves, then go home.
+            if between && fingers < OPEN { (hand, true) } else { (via_safe_height(hand, home, safe), true) }
+        } else {
+            let above = [block[0], block[1], block[2] + DROP];
+            if between && fingers < OPEN {
+                // Closing on the block: hold still until the pads grip.
+                (hand, false)
+            } else if dxy(hand, above) > 0.01 {
+                (via_safe_height(hand, above, safe), true)
+            } else if d3(hand, above) > 0.005 {
+                (above, true)
+            } else {
+                // At the grasp pose: close, holding still.
+                (hand, false)
             }
         };
         let mut a: Vec<f32> = (0..3).map(|i| ((target[i] - hand[i]) / REACH).clamp(-1.0, 1.0)).collect();
