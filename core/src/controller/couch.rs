@@ -29,6 +29,8 @@ pub struct CouchOracle {
     /// Index into `path` of the last nearest point (progress only moves forward).
     progress: usize,
     plan_version: u64,
+    /// The chamber cell the couch is being turned round in, until its legs have changed side.
+    turning: Option<[f32; 2]>,
     last_pos: Option<[f32; 2]>,
 }
 
@@ -43,6 +45,7 @@ impl Default for CouchOracle {
             axes: Vec::new(),
             progress: 0,
             plan_version: u64::MAX,
+            turning: None,
             last_pos: None,
         }
     }
@@ -115,6 +118,7 @@ impl Controller for CouchOracle {
         if obs.plan_version != self.plan_version {
             self.plan_version = obs.plan_version;
             self.progress = 0;
+            self.turning = None;
             (self.path, self.axes) = densify(&env.plan().full);
         }
         if self.path.is_empty() {
@@ -149,17 +153,20 @@ impl Controller for CouchOracle {
         if let Some(t) = tangent {
             let side_now = if t[0] * legs[1] - t[1] * legs[0] >= 0.0 { 1.0 } else { -1.0 };
             let side = match self.coming_side(self.progress) {
-                Some(s) if self.turn_round && in_chamber => s,
+                Some(s) if self.turn_round && (in_chamber || self.turning.is_some()) => s,
                 _ => side_now,
             };
             heading = t[1].atan2(t[0]) + side * std::f32::consts::FRAC_PI_2;
             flipping = side != side_now;
         }
         let err = wrap(heading - th);
-        // Turning round needs the chamber: stay at its centre until the turn is done. No memory of
-        // having started: a couch that has left the chamber unturned just goes on, so that every
-        // action is a function of what the policy sees.
-        let hold = (in_chamber && (flipping || err.abs() > 0.3)).then(|| [pos[0].round(), pos[1].round()]);
+        // Turning round needs the chamber: stay at its centre until the turn is done.
+        self.turning = if flipping || (self.turning.is_some() && err.abs() > 0.2) {
+            self.turning.or(Some([pos[0].round(), pos[1].round()]))
+        } else {
+            None
+        };
+        let hold = self.turning;
         // A half turn could go either way; always going anticlockwise keeps the action a function
         // of what the policy sees, so that it can be cloned.
         let spin = if flipping { 1.0 } else { (self.turn_gain * err).clamp(-1.0, 1.0) };
