@@ -306,7 +306,7 @@ impl TaskEnv for StackTask {
         })
     }
     fn oracle(&self) -> Box<dyn Controller> {
-        Box::new(StackOracle::default())
+        Box::new(StackOracle)
     }
     fn steps(&self) -> usize {
         self.env.steps()
@@ -428,7 +428,7 @@ mod tests {
     #[test]
     fn parts_switch_when_a_block_is_placed() {
         let mut env = TrajectoryEnv::new(task::make("stack-tower-2").unwrap(), TrajConfig::default());
-        let mut oracle = StackOracle::default();
+        let mut oracle = StackOracle;
         let mut obs = env.reset(1).unwrap();
         let first = obs.plan_version;
         let mut switched_at = None;
@@ -458,7 +458,7 @@ mod tests {
         let traj = TrajConfig { early_success: true, ..Default::default() };
         let run = |k: usize, replan: bool| {
             let mut env = TrajectoryEnv::new(task::make("stack-tower-3").unwrap(), traj.clone());
-            let mut oracle = StackOracle::default();
+            let mut oracle = StackOracle;
             let opts =
                 EpisodeOptions { interventions: k, replan, max_plans: 8, max_steps: Some(900), ..Default::default() };
             let report = run_episode(&mut env, &mut oracle, 4, &opts).unwrap();
