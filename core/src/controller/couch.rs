@@ -5,7 +5,8 @@
 //! It reads only what a policy reads — the observation (position, heading, the
 //! 3×3 wall patch) and the plan — so that its actions can be cloned: a chamber
 //! is where the patch is all free, and the coming corner is the plan's next
-//! change of axis. It follows sketches as well as the heuristic plan.
+//! change of axis. Its only memory is its progress along the plan and a turn
+//! begun. It follows sketches as well as the heuristic plan.
 
 use super::Controller;
 use crate::env::couch::to_cell;
@@ -29,8 +30,11 @@ pub struct CouchOracle {
     /// Index into `path` of the last nearest point (progress only moves forward).
     progress: usize,
     plan_version: u64,
-    /// The chamber cell the couch is being turned round in, until its legs have changed side.
+    /// The chamber cell the couch is being turned round in, until the turn is done. The one memory
+    /// beyond the plan and the frames: without it, a couch that drove out of the chamber mid-turn
+    /// is not sent back, and DAgger's mixture recovered far less (measured, DESIGN.md).
     turning: Option<[f32; 2]>,
+    /// The last position (cells), for the velocity estimate.
     last_pos: Option<[f32; 2]>,
 }
 

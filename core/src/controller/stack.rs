@@ -58,6 +58,8 @@ impl Controller for StackOracle {
         let site = [hand[0], hand[1], hand[2] - DROP];
         let between = d3(site, block) < 0.015;
         let held = between && fingers < GRIPPING;
+        // The pads are moving around the block (closing on it, or opening off it): hold still.
+        let settling = between && fingers < OPEN;
 
         let (target, open) = if held {
             if d3(block, goal) < 0.006 {
@@ -70,11 +72,11 @@ impl Controller for StackOracle {
             }
         } else if d3(block, goal) < 0.02 {
             // Placed: let the fingers open fully before the hand leaves, then go home.
-            if between && fingers < OPEN { (hand, true) } else { (via_safe_height(hand, home, safe), true) }
+            if settling { (hand, true) } else { (via_safe_height(hand, home, safe), true) }
         } else {
             let above = [block[0], block[1], block[2] + DROP];
-            if between && fingers < OPEN {
-                // Closing on the block: hold still until the pads grip.
+            if settling {
+                // Closing on the block, until the pads grip.
                 (hand, false)
             } else if dxy(hand, above) > 0.01 {
                 (via_safe_height(hand, above, safe), true)
