@@ -18,6 +18,8 @@ use crate::traj_env::{TrajObs, TrajectoryEnv};
 pub struct CouchOracle {
     /// Cruise speed, cells per second.
     pub speed: f32,
+    /// Speed where the wall patch shows a chamber near, cells per second.
+    pub chamber_speed: f32,
     /// How far ahead on the path the couch steers to, cells.
     pub lookahead: f32,
     /// Proportional gain of the heading controller (action per radian).
@@ -42,6 +44,7 @@ impl Default for CouchOracle {
     fn default() -> Self {
         Self {
             speed: 15.0,
+            chamber_speed: 6.0,
             lookahead: 1.5,
             turn_gain: 2.0,
             turn_round: true,
@@ -154,6 +157,8 @@ impl Controller for CouchOracle {
         let in_chamber = o[4..13].iter().all(|&w| w < 0.5);
         let mut heading = th;
         let mut flipping = false;
+        // Whether the coming corner needs the legs on the other side (a turn round at the next chamber).
+        let mut flip_coming = false;
         if let Some(t) = tangent {
             let side_now = if t[0] * legs[1] - t[1] * legs[0] >= 0.0 { 1.0 } else { -1.0 };
             let side = match self.coming_side(self.progress) {
@@ -162,6 +167,7 @@ impl Controller for CouchOracle {
             };
             heading = t[1].atan2(t[0]) + side * std::f32::consts::FRAC_PI_2;
             flipping = side != side_now;
+            flip_coming = self.coming_side(self.progress).is_some_and(|s| s != side_now);
         }
         let err = wrap(heading - th);
         // Turning round needs the chamber: stay at its centre until the turn is done.
@@ -174,10 +180,15 @@ impl Controller for CouchOracle {
         // A half turn could go either way; always going anticlockwise keeps the action a function
         // of what the policy sees, so that it can be cloned.
         let spin = if flipping { 1.0 } else { (self.turn_gain * err).clamp(-1.0, 1.0) };
+        // A corridor or corner shows 3 free cells; more means a chamber is near. Coming in slowly
+        // where it must turn round makes the couch stop in the centre cell with the patch all free, so that the label
+        // "stop and turn round" is a function of what the policy sees rather than of `turning`.
+        let near_chamber = o[4..13].iter().filter(|&&w| w < 0.5).count() > 3;
+        let cruise = if self.turn_round && near_chamber && flip_coming { self.chamber_speed } else { self.speed };
         let (goal, from, speed) = match hold {
             Some(c) => (c, centre, 0.0),
             // Slow down while the couch is still turning into the path.
-            None => (target, pos, self.speed / (1.0 + err.abs())),
+            None => (target, pos, cruise / (1.0 + err.abs())),
         };
         let gap = [goal[0] - from[0], goal[1] - from[1]];
         let n = (gap[0] * gap[0] + gap[1] * gap[1]).sqrt().max(1e-6);

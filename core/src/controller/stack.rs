@@ -16,6 +16,13 @@ const REACH: f32 = 0.2;
 /// A finger opening (m) below this, with the block between the pads, is a grip (the pads stop at
 /// about 0.018 on a 4 cm block).
 const GRIPPING: f32 = 0.022;
+/// How close the hand must be to the grasp pose before closing, and the block to its goal before
+/// opening. A follower with a small steady bias settles this far off (0.03 action units are 6 mm).
+const AIM: f32 = 0.012;
+/// Within this horizontal distance of the grasp pose, a misaligned hand corrects across near the block.
+const NEAR: f32 = 0.04;
+/// Hand height above the grasp pose at which the open pads clear the block's top.
+const CLEAR: f32 = 0.045;
 /// Fingers must open past this before the hand leaves a placed block.
 const OPEN: f32 = 0.035;
 
@@ -35,7 +42,7 @@ fn dxy(a: [f32; 3], b: [f32; 3]) -> f32 {
 
 /// The next hand target toward `target`: up to `safe` first, across, then down.
 fn via_safe_height(hand: [f32; 3], target: [f32; 3], safe: f32) -> [f32; 3] {
-    if dxy(hand, target) > 0.004 {
+    if dxy(hand, target) > AIM {
         if hand[2] < safe - 0.01 { [hand[0], hand[1], safe] } else { [target[0], target[1], safe] }
     } else {
         target
@@ -62,7 +69,7 @@ impl Controller for StackOracle {
         let settling = between && fingers < OPEN;
 
         let (target, open) = if held {
-            if d3(block, goal) < 0.006 {
+            if d3(block, goal) < AIM {
                 // Release in place.
                 (hand, true)
             } else {
@@ -78,9 +85,19 @@ impl Controller for StackOracle {
             if settling {
                 // Closing on the block, until the pads grip.
                 (hand, false)
-            } else if dxy(hand, above) > 0.01 {
+            } else if dxy(hand, above) > AIM && dxy(hand, above) < NEAR {
+                // Slightly off above the block: correct across once the pads clear its top, rising
+                // only that far (a policy drifts a little on the way down; a label that climbs to
+                // the safe height from there teaches it to loop, not to correct).
+                let clear = above[2] + CLEAR;
+                if hand[2] > clear - 0.005 {
+                    ([above[0], above[1], hand[2].max(clear)], true)
+                } else {
+                    ([hand[0], hand[1], clear], true)
+                }
+            } else if dxy(hand, above) > AIM {
                 (via_safe_height(hand, above, safe), true)
-            } else if d3(hand, above) > 0.005 {
+            } else if d3(hand, above) > AIM {
                 (above, true)
             } else {
                 // At the grasp pose: close, holding still.
@@ -90,5 +107,36 @@ impl Controller for StackOracle {
         let mut a: Vec<f32> = (0..3).map(|i| ((target[i] - hand[i]) / REACH).clamp(-1.0, 1.0)).collect();
         a.push(if open { 1.0 } else { -1.0 });
         a
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::task;
+    use crate::traj_env::TrajConfig;
+
+    /// A clone of the oracle drifts a little sideways on every step; the oracle's labels along such
+    /// a drift must lead back to the grasp, not up and down for ever.
+    #[test]
+    fn a_follower_that_drifts_sideways_still_stacks() {
+        let traj = TrajConfig { early_success: true, ..Default::default() };
+        let mut solved = 0;
+        for seed in 0..8 {
+            let mut env = TrajectoryEnv::new(task::make("stack-train").unwrap(), traj.clone());
+            let mut obs = env.reset(seed).unwrap();
+            loop {
+                let mut a = StackOracle.act(&env, &obs);
+                a[0] += 0.03;
+                a[1] -= 0.02;
+                let (next, r) = env.step(&a).unwrap();
+                obs = next;
+                if r.terminated || r.truncated {
+                    solved += r.info.success as usize;
+                    break;
+                }
+            }
+        }
+        assert!(solved >= 7, "{solved}/8 solved with a drift");
     }
 }

@@ -479,7 +479,7 @@ mod tests {
 
     #[test]
     fn custom_layouts_are_tasks() {
-        let id = "stack-custom:[[0.07,0.0,0.02],[0.07,0.09,0.02],[0.07,0.045,0.06]]";
+        let id = "stack-custom:[[0.07,0.0,0.02],[0.07,0.06,0.02],[0.07,0.03,0.06]]";
         let mut t = task::make(id).unwrap();
         t.reset(0);
         assert_eq!(t.info().max_steps, 3 * STEPS_PER_BLOCK);
@@ -491,7 +491,7 @@ mod tests {
         }
         let traj = TrajConfig { early_success: true, ..Default::default() };
         let (r, _) = evaluate(id, &traj, 2, 0, &EpisodeOptions::default(), &|env| env.task().oracle()).unwrap();
-        assert_eq!(r.successes, 2, "the oracle builds a small arch");
+        assert_eq!(r.successes, 2, "the oracle builds a small arch (the top block rests 1 cm on each)");
     }
 
     /// Seed 7 of `stack-tower-2`, a fixed action pattern, 100 steps: the SHA-256 of every
