@@ -19,8 +19,12 @@ const GRIPPING: f32 = 0.022;
 /// How close the hand must be to the grasp pose before closing, and the block to its goal before
 /// opening. A follower with a small steady bias settles this far off (0.03 action units are 6 mm).
 const AIM: f32 = 0.012;
-/// Within this horizontal distance of the grasp pose, a misaligned hand corrects across near the block.
-const NEAR: f32 = 0.04;
+/// Within this horizontal distance of the grasp pose (or of the goal, carrying), a misaligned hand
+/// corrects across near the block rather than via the safe height.
+const NEAR: f32 = 0.06;
+/// Below the safe height by less than this, the hand may already move across (5 cm keeps the
+/// carried block's bottom above the goal tower's top).
+const BAND: f32 = 0.05;
 /// Hand height above the grasp pose at which the open pads clear the block's top.
 const CLEAR: f32 = 0.045;
 /// Fingers must open past this before the hand leaves a placed block.
@@ -40,10 +44,11 @@ fn dxy(a: [f32; 3], b: [f32; 3]) -> f32 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
 }
 
-/// The next hand target toward `target`: up to `safe` first, across, then down.
+/// The next hand target toward `target`: up to `safe` first, across, then down. Across starts
+/// within [`BAND`] below `safe`, so that a follower sagging a little is told to go on, not to stop.
 fn via_safe_height(hand: [f32; 3], target: [f32; 3], safe: f32) -> [f32; 3] {
     if dxy(hand, target) > AIM {
-        if hand[2] < safe - 0.01 { [hand[0], hand[1], safe] } else { [target[0], target[1], safe] }
+        if hand[2] < safe - BAND { [hand[0], hand[1], safe] } else { [target[0], target[1], safe] }
     } else {
         target
     }
@@ -74,8 +79,14 @@ impl Controller for StackOracle {
                 (hand, true)
             } else {
                 // Aim the block, not the hand, at the goal (it may sit off-centre in the fingers).
-                let at = std::array::from_fn(|i| goal[i] + hand[i] - block[i] + if i == 2 { 0.003 } else { 0.0 });
-                (via_safe_height(hand, at, safe), false)
+                let at: [f32; 3] =
+                    std::array::from_fn(|i| goal[i] + hand[i] - block[i] + if i == 2 { 0.003 } else { 0.0 });
+                if dxy(block, goal) > AIM && dxy(block, goal) < NEAR && block[2] > goal[2] + 0.02 {
+                    // Slightly off above the goal, the block clear of the tower: correct across here.
+                    ([at[0], at[1], hand[2]], false)
+                } else {
+                    (via_safe_height(hand, at, safe), false)
+                }
             }
         } else if d3(block, goal) < 0.02 {
             // Placed: let the fingers open fully before the hand leaves, then go home.
@@ -129,6 +140,7 @@ mod tests {
                 let mut a = StackOracle.act(&env, &obs);
                 a[0] += 0.03;
                 a[1] -= 0.02;
+                a[2] -= 0.02;
                 let (next, r) = env.step(&a).unwrap();
                 obs = next;
                 if r.terminated || r.truncated {
