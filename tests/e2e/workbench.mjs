@@ -156,8 +156,9 @@ result.couch_wall_sketch_error = (await state()).error;
 await page.screenshot({ path: `${env.SHOTS}/10-couch-wall-sketch.png` });
 await page.click("#sketch-clear");
 await page.click("#sketch-toggle");
-// The shipped Couch checkpoint drives the couch in the browser, with attention over the maze plan.
-await page.goto(`${env.TR2_URL}/?task=couch-short-3&seed=1&controller=${encodeURIComponent(env.COUCH_POLICY)}`);
+// The shipped Couch checkpoint drives the couch in the browser, with attention over the maze plan
+// (seed 10: a maze it solves in `tr2 eval`, so that the heatmap shows a policy that gets through).
+await page.goto(`${env.TR2_URL}/?task=couch-short-3&seed=10&controller=${encodeURIComponent(env.COUCH_POLICY)}`);
 await waitFor(() => window.tr2 && window.tr2.state().ready && window.tr2.state().frames === 1);
 await page.selectOption("#speed", "1");
 await page.click("#play");
