@@ -256,25 +256,9 @@ mod tests {
     /// drift must still lead through the maze.
     #[test]
     fn a_follower_that_drifts_still_gets_through() {
-        let traj = TrajConfig { early_success: true, ..TrajConfig::default() };
-        let mut solved = 0;
-        for seed in 0..16 {
-            let mut env = TrajectoryEnv::new(crate::task::make("couch-short-3").unwrap(), traj.clone());
-            let mut obs = env.reset(seed).unwrap();
-            let mut oracle = CouchOracle::default();
-            loop {
-                let mut a = oracle.act(&env, &obs);
-                a[0] += 0.05;
-                a[1] -= 0.05;
-                a[2] += 0.05;
-                let (next, r) = env.step(&a).unwrap();
-                obs = next;
-                if r.terminated || r.truncated {
-                    solved += r.info.success as usize;
-                    break;
-                }
-            }
-        }
+        let solved = super::super::solved_with_bias("couch-short-3", 16, &[0.05, -0.05, 0.05], || {
+            Box::new(CouchOracle::default())
+        });
         assert!(solved >= 14, "{solved}/16 solved with a drift");
     }
 }

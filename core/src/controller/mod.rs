@@ -53,3 +53,27 @@ impl Controller for RandomController {
         (0..env.task().spec().action.dim()).map(|_| self.rng.random_range(-1.0..=1.0)).collect()
     }
 }
+
+/// Episodes (seeds `0..episodes`) that a controller solves with `bias` added to every action, as a
+/// clone's steady error would be: a test that an oracle's labels still lead to success from there.
+#[cfg(test)]
+fn solved_with_bias(task: &str, episodes: u64, bias: &[f32], make: impl Fn() -> Box<dyn Controller>) -> usize {
+    let traj = crate::traj_env::TrajConfig { early_success: true, ..Default::default() };
+    let mut solved = 0;
+    for seed in 0..episodes {
+        let mut env = TrajectoryEnv::new(crate::task::make(task).unwrap(), traj.clone());
+        let mut obs = env.reset(seed).unwrap();
+        let mut controller = make();
+        loop {
+            let mut a = controller.act(&env, &obs);
+            a.iter_mut().zip(bias).for_each(|(a, b)| *a += b);
+            let (next, r) = env.step(&a).unwrap();
+            obs = next;
+            if r.terminated || r.truncated {
+                solved += r.info.success as usize;
+                break;
+            }
+        }
+    }
+    solved
+}

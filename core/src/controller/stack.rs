@@ -124,31 +124,12 @@ impl Controller for StackOracle {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::task;
-    use crate::traj_env::TrajConfig;
 
     /// A clone of the oracle drifts a little sideways on every step; the oracle's labels along such
     /// a drift must lead back to the grasp, not up and down for ever.
     #[test]
     fn a_follower_that_drifts_sideways_still_stacks() {
-        let traj = TrajConfig { early_success: true, ..Default::default() };
-        let mut solved = 0;
-        for seed in 0..8 {
-            let mut env = TrajectoryEnv::new(task::make("stack-train").unwrap(), traj.clone());
-            let mut obs = env.reset(seed).unwrap();
-            loop {
-                let mut a = StackOracle.act(&env, &obs);
-                a[0] += 0.03;
-                a[1] -= 0.02;
-                a[2] -= 0.02;
-                let (next, r) = env.step(&a).unwrap();
-                obs = next;
-                if r.terminated || r.truncated {
-                    solved += r.info.success as usize;
-                    break;
-                }
-            }
-        }
+        let solved = super::super::solved_with_bias("stack-train", 8, &[0.03, -0.02, -0.02], || Box::new(StackOracle));
         assert!(solved >= 7, "{solved}/8 solved with a drift");
     }
 }
