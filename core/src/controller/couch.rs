@@ -154,20 +154,22 @@ impl Controller for CouchOracle {
         };
 
         // A chamber's centre cell is the only place whose 3×3 patch holds no wall.
-        let in_chamber = o[4..13].iter().all(|&w| w < 0.5);
+        let free = o[4..13].iter().filter(|&&w| w < 0.5).count();
+        let in_chamber = free == 9;
         let mut heading = th;
         let mut flipping = false;
         // Whether the coming corner needs the legs on the other side (a turn round at the next chamber).
         let mut flip_coming = false;
         if let Some(t) = tangent {
             let side_now = if t[0] * legs[1] - t[1] * legs[0] >= 0.0 { 1.0 } else { -1.0 };
-            let side = match self.coming_side(self.progress) {
+            let coming = self.coming_side(self.progress);
+            let side = match coming {
                 Some(s) if self.turn_round && (in_chamber || self.turning.is_some()) => s,
                 _ => side_now,
             };
             heading = t[1].atan2(t[0]) + side * std::f32::consts::FRAC_PI_2;
             flipping = side != side_now;
-            flip_coming = self.coming_side(self.progress).is_some_and(|s| s != side_now);
+            flip_coming = coming.is_some_and(|s| s != side_now);
         }
         let err = wrap(heading - th);
         // Turning round needs the chamber: stay at its centre until the turn is done.
@@ -183,7 +185,7 @@ impl Controller for CouchOracle {
         // A corridor or corner shows 3 free cells; more means a chamber is near. Coming in slowly
         // where it must turn round makes the couch stop in the centre cell with the patch all free, so that the label
         // "stop and turn round" is a function of what the policy sees rather than of `turning`.
-        let near_chamber = o[4..13].iter().filter(|&&w| w < 0.5).count() > 3;
+        let near_chamber = free > 3;
         let cruise = if self.turn_round && near_chamber && flip_coming { self.chamber_speed } else { self.speed };
         let (goal, from, speed) = match hold {
             Some(c) => (c, centre, 0.0),

@@ -7,6 +7,7 @@
 //! not remembered.
 
 use super::Controller;
+use crate::env::stack::dist3;
 use crate::traj_env::{TrajObs, TrajectoryEnv};
 
 /// Hand height above a grasped block's centre (the env's finger drop).
@@ -36,10 +37,6 @@ const OPEN: f32 = 0.035;
 #[derive(Default)]
 pub struct StackOracle;
 
-fn d3(a: [f32; 3], b: [f32; 3]) -> f32 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
-}
-
 fn dxy(a: [f32; 3], b: [f32; 3]) -> f32 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
 }
@@ -68,35 +65,37 @@ impl Controller for StackOracle {
         let plan_top = plan.iter().map(|p| p[2]).fold(0.0f32, f32::max);
         let safe = (goal[2] + DROP + 0.12).max(plan_top.min(0.5));
         let site = [hand[0], hand[1], hand[2] - DROP];
-        let between = d3(site, block) < 0.015;
+        let between = dist3(site, block) < 0.015;
         let held = between && fingers < GRIPPING;
         // The pads are moving around the block (closing on it, or opening off it): hold still.
         let settling = between && fingers < OPEN;
 
         let (target, open) = if held {
-            if d3(block, goal) < AIM {
+            if dist3(block, goal) < AIM {
                 // Release in place.
                 (hand, true)
             } else {
                 // Aim the block, not the hand, at the goal (it may sit off-centre in the fingers).
                 let at: [f32; 3] =
                     std::array::from_fn(|i| goal[i] + hand[i] - block[i] + if i == 2 { 0.003 } else { 0.0 });
-                if dxy(block, goal) > AIM && dxy(block, goal) < NEAR && block[2] > goal[2] + 0.02 {
+                let off = dxy(block, goal);
+                if off > AIM && off < NEAR && block[2] > goal[2] + 0.02 {
                     // Slightly off above the goal, the block clear of the tower: correct across here.
                     ([at[0], at[1], hand[2]], false)
                 } else {
                     (via_safe_height(hand, at, safe), false)
                 }
             }
-        } else if d3(block, goal) < 0.02 {
+        } else if dist3(block, goal) < 0.02 {
             // Placed: let the fingers open fully before the hand leaves, then go home.
             if settling { (hand, true) } else { (via_safe_height(hand, home, safe), true) }
         } else {
             let above = [block[0], block[1], block[2] + DROP];
+            let off = dxy(hand, above);
             if settling {
                 // Closing on the block, until the pads grip.
                 (hand, false)
-            } else if dxy(hand, above) > AIM && dxy(hand, above) < NEAR {
+            } else if off > AIM && off < NEAR {
                 // Slightly off above the block: correct across once the pads clear its top, rising
                 // only that far (a policy drifts a little on the way down; a label that climbs to
                 // the safe height from there teaches it to loop, not to correct).
@@ -106,9 +105,9 @@ impl Controller for StackOracle {
                 } else {
                     ([hand[0], hand[1], clear], true)
                 }
-            } else if dxy(hand, above) > AIM {
+            } else if off > AIM {
                 (via_safe_height(hand, above, safe), true)
-            } else if d3(hand, above) > AIM {
+            } else if dist3(hand, above) > AIM {
                 (above, true)
             } else {
                 // At the grasp pose: close, holding still.
