@@ -110,8 +110,13 @@ fn train_resume_and_eval_a_checkpoint() {
     assert!(out.contains("done after epoch 1"), "{out}");
     // A second fresh run into the same folder is refused rather than overwriting it.
     assert!(tr2(&args).unwrap_err().contains("already holds a run"));
-    let out = tr2(&["train", "--run-dir", run_s, "--resume", "--no-progress"]).unwrap();
+    // An override on resume holds for the rest of the run: the folder's config records it.
+    let resume =
+        ["train", "--run-dir", run_s, "--resume", "--no-progress", "--max-epochs", "1", "--set", "ppo.epochs=3"];
+    let out = tr2(&resume).unwrap();
     assert!(out.contains("done after epoch 2"), "{out}");
+    let saved = std::fs::read_to_string(run.join("config.toml")).unwrap();
+    assert!(saved.contains("epochs = 3"), "{saved}");
     let metrics = std::fs::read_to_string(run.join("metrics.jsonl")).unwrap();
     assert_eq!(metrics.lines().count(), 2);
     let first: Value = serde_json::from_str(metrics.lines().next().unwrap()).unwrap();
@@ -129,6 +134,7 @@ fn train_resume_and_eval_a_checkpoint() {
         "entropy",
         "explained_variance",
         "wall_s",
+        "bc_mse",
     ] {
         assert!(first.get(key).is_some(), "metrics.jsonl lacks {key}");
     }

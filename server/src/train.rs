@@ -21,6 +21,12 @@ pub fn load_config(path: &Path, overrides: &[String], seed: Option<u64>) -> Resu
     let text = std::fs::read_to_string(path).with_context(|| format!("reading config {}", path.display()))?;
     let mut table: toml::Table =
         toml::from_str(&text).with_context(|| format!("config {} is not valid TOML", path.display()))?;
+    // Through the config type and back, so that keys the file leaves to their defaults can be set too.
+    let full =
+        toml::Value::Table(table.clone()).try_into::<TrainConfig>().ok().and_then(|c| toml::Value::try_from(c).ok());
+    if let Some(toml::Value::Table(full)) = full {
+        table = full;
+    }
     for o in overrides {
         let (key, raw) = o.split_once('=').with_context(|| format!("--set {o}: expected key=value"))?;
         let value = toml::from_str::<toml::Table>(&format!("v = {raw}"))
@@ -68,11 +74,11 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     Ok(())
 }
 
-const CSV_HEADER: &str = "epoch,env_steps,sps,return_mean,success_rate,match_frac,policy_loss,value_loss,approx_kl,clipfrac,entropy,explained_variance,wall_s";
+const CSV_HEADER: &str = "epoch,env_steps,sps,return_mean,success_rate,match_frac,policy_loss,value_loss,approx_kl,clipfrac,entropy,explained_variance,wall_s,bc_mse";
 
 fn csv_line(m: &EpochMetrics) -> String {
     format!(
-        "{},{},{:.1},{:.4},{:.4},{:.4},{:.6},{:.6},{:.6},{:.4},{:.4},{:.4},{:.1}",
+        "{},{},{:.1},{:.4},{:.4},{:.4},{:.6},{:.6},{:.6},{:.4},{:.4},{:.4},{:.1},{:.6}",
         m.epoch,
         m.env_steps,
         m.sps,
@@ -85,7 +91,8 @@ fn csv_line(m: &EpochMetrics) -> String {
         m.clipfrac,
         m.entropy,
         m.explained_variance,
-        m.wall_s
+        m.wall_s,
+        m.bc_mse
     )
 }
 
@@ -117,6 +124,10 @@ pub fn train(args: &TrainArgs, out: &mut dyn Write, stop: Arc<AtomicBool>, on_ep
     let (mut trainer, mut best) = if args.resume {
         let cfg_path = dir.join("config.toml");
         let cfg = load_config(&cfg_path, &args.overrides, None)?;
+        // Overrides on resume change the rest of the run, so the folder's config records them.
+        if !args.overrides.is_empty() {
+            write_atomic(&cfg_path, toml::to_string_pretty(&cfg)?.as_bytes())?;
+        }
         let progress: Progress = serde_json::from_slice(
             &std::fs::read(dir.join("progress.json")).context("no progress.json: nothing to resume")?,
         )?;
@@ -314,6 +325,14 @@ mod tests {
         let o = vec!["ppo.lr=1e-4".to_string(), "ppo.epochs=7".into(), "model.timestep_embeddings=false".into()];
         let cfg = load_config(&config(), &o, Some(9)).unwrap();
         assert_eq!((cfg.ppo.lr, cfg.ppo.epochs, cfg.model.timestep_embeddings, cfg.seed), (1e-4, 7, false, 9));
+    }
+
+    #[test]
+    fn a_key_the_file_leaves_to_its_default_can_be_set() {
+        assert!(!std::fs::read_to_string(config()).unwrap().contains("bc_coef"));
+        let cfg = load_config(&config(), &["ppo.bc_coef=1.5".into()], None).unwrap();
+        assert_eq!(cfg.ppo.bc_coef, 1.5);
+        assert!(err(&["ppo.bc_coef=-1"]).contains("ppo.bc_coef must be"));
     }
 
     #[test]

@@ -16,6 +16,7 @@ use rand::seq::SliceRandom;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
+use crate::controller::Controller;
 use crate::model::checkpoint::{Checkpoint, CheckpointHeader, FORMAT_VERSION};
 use crate::model::policy::{StepInput, tensor2};
 use crate::model::{ActorCritic, Arch, FrameBatch, ModelConfig, PlanBatch, PolicyCache};
@@ -53,6 +54,10 @@ pub struct PpoConfig {
     /// for values that fit it); 0 in the paper's settings.
     #[serde(default)]
     pub critic_warmup: usize,
+    /// Weight of an auxiliary loss, the MSE between the actor's mean and the task oracle's action
+    /// on the rollout's own states (oracle-guided PPO, not in the paper); 0 turns it off.
+    #[serde(default)]
+    pub bc_coef: f32,
 }
 
 impl Default for PpoConfig {
@@ -70,6 +75,7 @@ impl Default for PpoConfig {
             kl_stop: 1.5,
             epochs: 2000,
             critic_warmup: 0,
+            bc_coef: 0.0,
         }
     }
 }
@@ -111,6 +117,9 @@ impl TrainConfig {
         }
         if p.minibatch > p.steps_per_epoch {
             return Err(format!("ppo.minibatch ({}) exceeds ppo.steps_per_epoch ({})", p.minibatch, p.steps_per_epoch));
+        }
+        if !p.bc_coef.is_finite() || p.bc_coef < 0.0 {
+            return Err(format!("ppo.bc_coef must be a finite number >= 0, got {}", p.bc_coef));
         }
         let finite =
             [p.clip, p.gamma, p.lambda, p.target_kl, p.kl_stop].iter().all(|v| v.is_finite()) && p.lr.is_finite();
@@ -176,6 +185,9 @@ pub struct EpochMetrics {
     pub explained_variance: f64,
     /// Wall-clock seconds of training so far.
     pub wall_s: f64,
+    /// Mean MSE of the actor's mean to the oracle's actions over the gradient steps (0 without `ppo.bc_coef`).
+    #[serde(default)]
+    pub bc_mse: f64,
 }
 
 /// Policy inputs of a set of envs, as plain vectors.
@@ -224,6 +236,8 @@ struct Buffer {
     mask: Vec<bool>,
     flat: Vec<f32>,
     actions: Vec<f32>,
+    /// The oracle's action at each sample (`[S, act_dim]`), only under `ppo.bc_coef`.
+    labels: Vec<f32>,
     logp: Vec<f32>,
     plan_id: Vec<usize>,
     traj: Vec<math::Trajectory>,
@@ -234,6 +248,7 @@ struct Minibatch {
     plans: PlanBatch,
     input: StepInput,
     actions: Tensor<2>,
+    labels: Option<Tensor<2>>,
 }
 
 impl Buffer {
@@ -263,6 +278,8 @@ impl Buffer {
             plans: PlanBatch::new(&refs, 0, device),
             input: step_input(m, inp, plan_of, device),
             actions: tensor2(rows(&self.actions, m.act_dim), idx.len(), m.act_dim, device),
+            labels: (!self.labels.is_empty())
+                .then(|| tensor2(rows(&self.labels, m.act_dim), idx.len(), m.act_dim, device)),
         }
     }
 }
@@ -369,6 +386,7 @@ impl Trainer {
             entropy: update.entropy,
             explained_variance: update.explained_variance,
             wall_s: self.wall_s,
+            bc_mse: update.bc_mse,
         })
     }
 
@@ -405,6 +423,10 @@ impl Trainer {
             obs.push(env.reset(self.env_seed(i, 0)).map_err(|e| e.to_string())?);
             envs.push(env);
         }
+        // Guided runs label every state the policy visits; an oracle may keep per-episode state.
+        let guided = p.bc_coef > 0.0;
+        let mut oracles: Vec<Box<dyn Controller>> =
+            if guided { envs.iter().map(|e| e.task().oracle()).collect() } else { Vec::new() };
         // Every plan of the epoch gets an id; samples refer to their plan by it.
         let mut plans: Vec<Vec<Vec<f32>>> = envs.iter().map(|e| e.plan().tokens.clone()).collect();
         let mut plan_of_env: Vec<usize> = (0..p.n_envs).collect();
@@ -415,6 +437,7 @@ impl Trainer {
             mask: Vec::with_capacity(steps * n * m.k),
             flat: Vec::new(),
             actions: Vec::with_capacity(steps * n * m.act_dim),
+            labels: Vec::with_capacity(if guided { steps * n * m.act_dim } else { 0 }),
             logp: Vec::with_capacity(steps * n),
             plan_id: Vec::with_capacity(steps * n),
             traj: vec![math::Trajectory::default(); n],
@@ -444,6 +467,9 @@ impl Trainer {
                 buf.traj[i].values.push(values[i]);
             }
             buf.actions.extend_from_slice(&actions);
+            for (oracle, (env, o)) in oracles.iter_mut().zip(envs.iter().zip(&obs)) {
+                buf.labels.extend(oracle.act(env, o).iter().map(|a| a.clamp(-1.0, 1.0)));
+            }
             let results = step_all(&mut envs, &actions, m.act_dim)?;
             let mut ended = Vec::new();
             for (i, (o, r)) in results.into_iter().enumerate() {
@@ -472,6 +498,9 @@ impl Trainer {
                 for &i in &ended {
                     episodes[i] += 1;
                     obs[i] = envs[i].reset(self.env_seed(i, episodes[i])).map_err(|e| e.to_string())?;
+                    if guided {
+                        oracles[i] = envs[i].task().oracle();
+                    }
                     plans.push(envs[i].plan().tokens.clone());
                     plan_of_env[i] = plans.len() - 1;
                 }
@@ -513,7 +542,7 @@ impl Trainer {
         order.shuffle(&mut rng);
         let mut cursor = 0;
         let per_pass = total.div_ceil(p.minibatch);
-        let (mut pl, mut vl, mut kl, mut cf, mut count) = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0usize);
+        let (mut pl, mut vl, mut kl, mut cf, mut bc, mut count) = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64, 0usize);
         'passes: for _ in 0..p.passes {
             for _ in 0..per_pass {
                 // Consecutive slices of one permutation; re-permute when a slice would overrun.
@@ -523,7 +552,8 @@ impl Trainer {
                 }
                 let idx = &order[cursor..cursor + p.minibatch];
                 cursor += p.minibatch;
-                let Minibatch { plans: plan_batch, input, actions } = buf.minibatch(idx, plans, &m, &self.device);
+                let Minibatch { plans: plan_batch, input, actions, labels } =
+                    buf.minibatch(idx, plans, &m, &self.device);
                 let b = idx.len();
                 let vec1 = |v: Vec<f32>| Tensor::<1>::from_data(TensorData::new(v, [b]), &self.device);
                 let logp_old_h: Vec<f32> = idx.iter().map(|&s| buf.logp[s]).collect();
@@ -533,17 +563,24 @@ impl Trainer {
                 // The actor and the critic are separate networks with separate losses, so their
                 // passes run side by side (one per core); each then takes its own Adam step.
                 let net = &self.net;
-                let actor = || -> Result<(f64, f32, f32, GradientsParams), String> {
-                    let logp = net.log_prob(net.actor_mean(&plan_batch, &input), actions.clone());
+                let actor = || -> Result<(f64, f32, f32, f64, GradientsParams), String> {
+                    let mean = net.actor_mean(&plan_batch, &input);
+                    let logp = net.log_prob(mean.clone(), actions.clone());
                     let logp_h = host(logp.clone().inner());
                     let kl = math::approx_kl(&logp_h, &logp_old_h);
                     let clipfrac = math::clip_fraction(&logp_h, &logp_old_h, p.clip);
                     let ratio = (logp - logp_old.clone()).exp();
                     let surr = (ratio.clone() * adv_t.clone())
                         .min_pair(ratio.clamp(1.0 - p.clip, 1.0 + p.clip) * adv_t.clone());
-                    let loss = surr.mean().neg();
+                    let mut loss = surr.mean().neg();
                     let value = host(loss.clone().inner())[0] as f64;
-                    Ok((value, kl, clipfrac, GradientsParams::from_grads(loss.backward(), net)))
+                    let mut bc_mse = 0.0;
+                    if let Some(labels) = &labels {
+                        let mse = (mean - labels.clone()).powi_scalar(2).mean();
+                        bc_mse = host(mse.clone().inner())[0] as f64;
+                        loss = loss + mse.mul_scalar(p.bc_coef);
+                    }
+                    Ok((value, kl, clipfrac, bc_mse, GradientsParams::from_grads(loss.backward(), net)))
                 };
                 let critic = || -> (f64, GradientsParams) {
                     let loss = (net.critic_value(&plan_batch, &input) - ret_t.clone()).powi_scalar(2).mean();
@@ -554,7 +591,7 @@ impl Trainer {
                 let (a, (v_loss, v_grads)) = rayon::join(actor, critic);
                 #[cfg(not(feature = "parallel"))]
                 let (a, (v_loss, v_grads)) = (actor(), critic());
-                let (p_loss, mb_kl, clipfrac, p_grads) = a?;
+                let (p_loss, mb_kl, clipfrac, bc_mse, p_grads) = a?;
                 // The KL check precedes the step: past the threshold neither network is updated.
                 if mb_kl > p.kl_stop * p.target_kl {
                     break 'passes;
@@ -563,6 +600,7 @@ impl Trainer {
                 vl += v_loss;
                 kl += mb_kl as f64;
                 cf += clipfrac as f64;
+                bc += bc_mse;
                 count += 1;
                 if self.epoch >= p.critic_warmup {
                     self.net = self.optim.step(p.lr, self.net.clone(), p_grads);
@@ -579,6 +617,7 @@ impl Trainer {
             clipfrac: cf / c,
             entropy,
             explained_variance,
+            bc_mse: bc / c,
         })
     }
 }
@@ -601,6 +640,7 @@ struct UpdateStats {
     clipfrac: f64,
     entropy: f64,
     explained_variance: f64,
+    bc_mse: f64,
 }
 
 #[derive(Default)]
@@ -712,6 +752,45 @@ mod tests {
         assert!(after > 45.0 && after > before + 15.0, "return before {before:.1}, after {after:.1}");
     }
 
+    /// Under `bc_coef` every rollout state carries the oracle's action, and one update pulls the
+    /// actor's mean on those states towards it, far more than the plain surrogate does.
+    #[test]
+    fn a_guided_update_pulls_the_actor_towards_the_oracle() {
+        let device = Device::flex();
+        let ppo =
+            PpoConfig { n_envs: 4, steps_per_epoch: 800, minibatch: 200, lr: 1e-3, bc_coef: 5.0, ..Default::default() };
+        let cfg = TrainConfig {
+            task: "box-pusher".into(),
+            seed: 8,
+            model: ModelConfig::box_pusher(Arch::Gpt2),
+            ppo,
+            warm_start: None,
+        };
+        // The epoch's rollout is a function of the epoch and the weights, so a second collect
+        // gives the same states to measure on.
+        let mse_after_update = |cfg: TrainConfig| -> (f32, f32) {
+            let mut trainer = Trainer::new(cfg.clone(), &device).unwrap();
+            let (probe, plans, _) = trainer.collect().unwrap();
+            let (buf, update_plans, _) = trainer.collect().unwrap();
+            let idx: Vec<usize> = (0..probe.logp.len()).collect();
+            let batch = probe.minibatch(&idx, &plans, &cfg.model, &device);
+            let labels = tensor2(probe.labels.clone(), idx.len(), cfg.model.act_dim, &device);
+            let mse = |t: &Trainer| {
+                let mean = t.net.actor_mean(&batch.plans, &batch.input);
+                host((mean - labels.clone()).powi_scalar(2).mean().inner())[0]
+            };
+            let before = mse(&trainer);
+            trainer.update(buf, &update_plans).unwrap();
+            (before, mse(&trainer))
+        };
+        let (before, guided) = mse_after_update(cfg.clone());
+        let plain = TrainConfig { ppo: PpoConfig { bc_coef: 0.0, ..cfg.ppo.clone() }, ..cfg.clone() };
+        let mut trainer = Trainer::new(plain, &device).unwrap();
+        assert!(trainer.collect().unwrap().0.labels.is_empty(), "unguided runs label nothing");
+        assert_eq!(trainer.run_epoch().unwrap().bc_mse, 0.0);
+        assert!(guided < 0.7 * before, "guided update: mse {before:.3} -> {guided:.3}");
+    }
+
     #[test]
     fn during_the_critic_warmup_only_the_critic_learns() {
         let device = Device::flex();
@@ -773,6 +852,8 @@ mod tests {
         assert!(bad.validate().unwrap_err().contains("divisible by ppo.n_envs"));
         let bad = TrainConfig { model: ModelConfig::box_pusher(Arch::Sgc), ..good.clone() };
         bad.validate().unwrap();
+        let bad = TrainConfig { ppo: PpoConfig { bc_coef: f32::NAN, ..PpoConfig::default() }, ..good.clone() };
+        assert!(bad.validate().unwrap_err().contains("ppo.bc_coef"));
         let bad = TrainConfig { model: ModelConfig { flat_dim: 7, ..ModelConfig::box_pusher(Arch::Gc) }, ..good };
         assert!(bad.validate().unwrap_err().contains("model.flat_dim"));
     }
