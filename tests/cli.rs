@@ -117,6 +117,17 @@ fn train_resume_and_eval_a_checkpoint() {
     assert!(out.contains("done after epoch 2"), "{out}");
     let saved = std::fs::read_to_string(run.join("config.toml")).unwrap();
     assert!(saved.contains("epochs = 3"), "{saved}");
+    // A fine-tuning stage: a new run from the first run's weights, with accumulated updates.
+    let latest = run.join("latest.safetensors");
+    let ft = dir.join("finetune");
+    let mut args = vec!["train", "--config", config, "--run-dir", ft.to_str().unwrap(), "--no-progress"];
+    args.extend(["--init-from", latest.to_str().unwrap(), "--set", "ppo.accumulate_grads=true", "--max-epochs", "1"]);
+    args.extend(small);
+    let out = tr2(&args).unwrap();
+    assert!(out.contains("starting from the weights of") && out.contains("done after epoch 1"), "{out}");
+    assert!(std::fs::read_to_string(ft.join("config.toml")).unwrap().contains("accumulate_grads = true"));
+    let err = tr2(&["train", "--run-dir", run_s, "--resume", "--init-from", latest.to_str().unwrap()]).unwrap_err();
+    assert!(err.contains("cannot be used with"), "{err}");
     let metrics = std::fs::read_to_string(run.join("metrics.jsonl")).unwrap();
     assert_eq!(metrics.lines().count(), 2);
     let first: Value = serde_json::from_str(metrics.lines().next().unwrap()).unwrap();

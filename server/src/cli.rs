@@ -120,6 +120,10 @@ enum Command {
         /// Continue the run in --run-dir from its last completed epoch.
         #[arg(long)]
         resume: bool,
+        /// Start a new run from this checkpoint's weights (log_std included) with fresh optimiser
+        /// state and no warm start: the paper's fine-tuning stage.
+        #[arg(long, conflicts_with = "resume")]
+        init_from: Option<PathBuf>,
         /// Stop after this many more epochs.
         #[arg(long)]
         max_epochs: Option<usize>,
@@ -308,13 +312,14 @@ where
                 None => eval(&task, controller, episodes, seed, &episode, json, out),
             }
         }
-        Some(Command::Train { config, run_dir, seed, set, resume, max_epochs, no_progress }) => {
+        Some(Command::Train { config, run_dir, seed, set, resume, init_from, max_epochs, no_progress }) => {
             let args = crate::train::TrainArgs {
                 config,
                 run_dir,
                 seed,
                 overrides: set,
                 resume,
+                init_from,
                 max_epochs,
                 progress: !no_progress,
             };

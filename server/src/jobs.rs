@@ -324,6 +324,7 @@ impl Jobs {
             seed,
             overrides,
             resume: false,
+            init_from: None,
             max_epochs: None,
             progress: false,
         };

@@ -108,6 +108,8 @@ pub struct TrainArgs {
     pub overrides: Vec<String>,
     /// Continue the run in `run_dir`.
     pub resume: bool,
+    /// Start a new run from this checkpoint's weights (fresh optimiser, no warm start).
+    pub init_from: Option<PathBuf>,
     /// Stop after this many more epochs (default: until `ppo.epochs`).
     pub max_epochs: Option<usize>,
     /// Show a progress bar.
@@ -147,8 +149,21 @@ pub fn train(args: &TrainArgs, out: &mut dyn Write, stop: Arc<AtomicBool>, on_ep
         write_atomic(&dir.join("config.toml"), toml::to_string_pretty(&cfg)?.as_bytes())?;
         std::fs::write(dir.join("metrics.csv"), format!("{CSV_HEADER}\n"))?;
         std::fs::write(dir.join("metrics.jsonl"), "")?;
-        let mut trainer = Trainer::new(cfg, &device).map_err(anyhow::Error::msg)?;
-        warm_start(&mut trainer, dir, out)?;
+        let trainer = match &args.init_from {
+            Some(ck) => {
+                let bytes = std::fs::read(ck).with_context(|| format!("reading checkpoint {}", ck.display()))?;
+                let trainer = Trainer::from_checkpoint(cfg, &device, &bytes)
+                    .map_err(anyhow::Error::msg)
+                    .with_context(|| format!("starting from {}", ck.display()))?;
+                writeln!(out, "starting from the weights of {}", ck.display())?;
+                trainer
+            }
+            None => {
+                let mut trainer = Trainer::new(cfg, &device).map_err(anyhow::Error::msg)?;
+                warm_start(&mut trainer, dir, out)?;
+                trainer
+            }
+        };
         (trainer, Best::default())
     };
     let total = trainer.config().ppo.epochs;

@@ -10,7 +10,7 @@ pub mod clone;
 pub mod math;
 
 use burn::module::Module;
-use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer, OptimizerRecord};
+use burn::optim::{AdamConfig, GradientsAccumulator, GradientsParams, ModuleOptimizer, OptimizerRecord};
 use burn::tensor::{Device, Tensor, TensorData};
 use rand::seq::SliceRandom;
 use rand_distr::{Distribution, StandardNormal};
@@ -58,6 +58,11 @@ pub struct PpoConfig {
     /// on the rollout's own states (oracle-guided PPO, not in the paper); 0 turns it off.
     #[serde(default)]
     pub bc_coef: f32,
+    /// The reference's fine-tuning update: each pass sums the losses of all its minibatches and
+    /// takes one Adam step (`passes` steps an epoch), skipped, and the update stopped, when the
+    /// pass's mean approx-KL exceeds `kl_stop · target_kl`.
+    #[serde(default)]
+    pub accumulate_grads: bool,
 }
 
 impl Default for PpoConfig {
@@ -76,6 +81,7 @@ impl Default for PpoConfig {
             epochs: 2000,
             critic_warmup: 0,
             bc_coef: 0.0,
+            accumulate_grads: false,
         }
     }
 }
@@ -304,6 +310,18 @@ impl Trainer {
         Ok(Self { cfg, device, net, optim: AdamConfig::new().init(), epoch: 0, env_steps: 0, wall_s: 0.0 })
     }
 
+    /// A fresh run (epoch 0, fresh optimiser state, no warm start) whose actor and critic start from
+    /// a checkpoint of the same model config: the reference's fine-tuning stage.
+    pub fn from_checkpoint(cfg: TrainConfig, device: &Device, checkpoint: &[u8]) -> Result<Self, String> {
+        let mut t = Self::new(cfg, device)?;
+        let ck = Checkpoint::from_bytes(checkpoint, &t.device).map_err(|e| e.to_string())?;
+        if ck.header.model != t.cfg.model {
+            return Err("the checkpoint's model config differs from the run's config".into());
+        }
+        t.net = ck.net.train();
+        Ok(t)
+    }
+
     /// Continues a run from its latest checkpoint and optimiser state.
     pub fn resume(
         cfg: TrainConfig,
@@ -312,12 +330,7 @@ impl Trainer {
         optimizer: &[u8],
         progress: &Progress,
     ) -> Result<Self, String> {
-        let mut t = Self::new(cfg, device)?;
-        let ck = Checkpoint::from_bytes(latest, &t.device).map_err(|e| e.to_string())?;
-        if ck.header.model != t.cfg.model {
-            return Err("the checkpoint's model config differs from the run's config".into());
-        }
-        t.net = ck.net.train();
+        let mut t = Self::from_checkpoint(cfg, device, latest)?;
         let record = OptimizerRecord::from_bytes(burn::tensor::Bytes::from_bytes_vec(optimizer.to_vec()))
             .map_err(|e| format!("optimizer state: {e:?}"))?;
         t.optim = AdamConfig::new().init().load_record(record);
@@ -542,8 +555,14 @@ impl Trainer {
         order.shuffle(&mut rng);
         let mut cursor = 0;
         let per_pass = total.div_ceil(p.minibatch);
-        let (mut pl, mut vl, mut kl, mut cf, mut bc, mut count) = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64, 0usize);
+        let mut sums = LossSums::default();
+        let threshold = p.kl_stop * p.target_kl;
+        // Under accumulation each minibatch's losses are scaled so that a pass sums to their mean.
+        let scale = if p.accumulate_grads { 1.0 / per_pass as f32 } else { 1.0 };
+        let actor_learns = self.epoch >= p.critic_warmup;
         'passes: for _ in 0..p.passes {
+            let mut pass = LossSums::default();
+            let (mut acc_pi, mut acc_v) = (GradientsAccumulator::new(), GradientsAccumulator::new());
             for _ in 0..per_pass {
                 // Consecutive slices of one permutation; re-permute when a slice would overrun.
                 if cursor + p.minibatch > total {
@@ -580,44 +599,56 @@ impl Trainer {
                         bc_mse = host(mse.clone().inner())[0] as f64;
                         loss = loss + mse.mul_scalar(p.bc_coef);
                     }
-                    Ok((value, kl, clipfrac, bc_mse, GradientsParams::from_grads(loss.backward(), net)))
+                    let grads = loss.mul_scalar(scale).backward();
+                    Ok((value, kl, clipfrac, bc_mse, GradientsParams::from_grads(grads, net)))
                 };
                 let critic = || -> (f64, GradientsParams) {
                     let loss = (net.critic_value(&plan_batch, &input) - ret_t.clone()).powi_scalar(2).mean();
                     let value = host(loss.clone().inner())[0] as f64;
-                    (value, GradientsParams::from_grads(loss.backward(), net))
+                    (value, GradientsParams::from_grads(loss.mul_scalar(scale).backward(), net))
                 };
                 #[cfg(feature = "parallel")]
                 let (a, (v_loss, v_grads)) = rayon::join(actor, critic);
                 #[cfg(not(feature = "parallel"))]
                 let (a, (v_loss, v_grads)) = (actor(), critic());
                 let (p_loss, mb_kl, clipfrac, bc_mse, p_grads) = a?;
+                pass.add(p_loss, v_loss, mb_kl as f64, clipfrac as f64, bc_mse);
+                if p.accumulate_grads {
+                    acc_pi.accumulate(&self.net, p_grads);
+                    acc_v.accumulate(&self.net, v_grads);
+                    continue;
+                }
                 // The KL check precedes the step: past the threshold neither network is updated.
-                if mb_kl > p.kl_stop * p.target_kl {
+                if mb_kl > threshold {
                     break 'passes;
                 }
-                pl += p_loss;
-                vl += v_loss;
-                kl += mb_kl as f64;
-                cf += clipfrac as f64;
-                bc += bc_mse;
-                count += 1;
-                if self.epoch >= p.critic_warmup {
+                sums.merge(std::mem::take(&mut pass));
+                if actor_learns {
                     self.net = self.optim.step(p.lr, self.net.clone(), p_grads);
                 }
                 self.net = self.optim.step(p.lr, self.net.clone(), v_grads);
             }
+            if p.accumulate_grads {
+                if pass.kl / pass.count.max(1) as f64 > threshold as f64 {
+                    break 'passes;
+                }
+                sums.merge(pass);
+                if actor_learns {
+                    self.net = self.optim.step(p.lr, self.net.clone(), acc_pi.grads());
+                }
+                self.net = self.optim.step(p.lr, self.net.clone(), acc_v.grads());
+            }
         }
-        let c = count.max(1) as f64;
+        let c = sums.count.max(1) as f64;
         let entropy = host(self.net.entropy().inner())[0] as f64;
         Ok(UpdateStats {
-            policy_loss: pl / c,
-            value_loss: vl / c,
-            approx_kl: kl / c,
-            clipfrac: cf / c,
+            policy_loss: sums.pl / c,
+            value_loss: sums.vl / c,
+            approx_kl: sums.kl / c,
+            clipfrac: sums.cf / c,
             entropy,
             explained_variance,
-            bc_mse: bc / c,
+            bc_mse: sums.bc / c,
         })
     }
 }
@@ -641,6 +672,37 @@ struct UpdateStats {
     entropy: f64,
     explained_variance: f64,
     bc_mse: f64,
+}
+
+/// Sums of the per-minibatch losses and diagnostics of the steps taken.
+#[derive(Default)]
+struct LossSums {
+    pl: f64,
+    vl: f64,
+    kl: f64,
+    cf: f64,
+    bc: f64,
+    count: usize,
+}
+
+impl LossSums {
+    fn add(&mut self, pl: f64, vl: f64, kl: f64, cf: f64, bc: f64) {
+        self.pl += pl;
+        self.vl += vl;
+        self.kl += kl;
+        self.cf += cf;
+        self.bc += bc;
+        self.count += 1;
+    }
+
+    fn merge(&mut self, o: LossSums) {
+        self.pl += o.pl;
+        self.vl += o.vl;
+        self.kl += o.kl;
+        self.cf += o.cf;
+        self.bc += o.bc;
+        self.count += o.count;
+    }
 }
 
 #[derive(Default)]
@@ -789,6 +851,70 @@ mod tests {
         assert!(trainer.collect().unwrap().0.labels.is_empty(), "unguided runs label nothing");
         assert_eq!(trainer.run_epoch().unwrap().bc_mse, 0.0);
         assert!(guided < 0.7 * before, "guided update: mse {before:.3} -> {guided:.3}");
+    }
+
+    /// Every float parameter of a module, flattened in visiting order.
+    fn parameters(net: &ActorCritic) -> Vec<f32> {
+        struct Collect(Vec<f32>);
+        impl burn::module::ModuleVisitor for Collect {
+            fn visit_float<const D: usize>(&mut self, param: &burn::module::Param<Tensor<D>>) {
+                self.0.extend(param.val().into_data().iter::<f32>());
+            }
+        }
+        let mut c = Collect(Vec::new());
+        net.visit(&mut c);
+        c.0
+    }
+
+    /// Adam's first step moves every parameter by at most its learning rate, so a fine-tuning update
+    /// of one pass (one accumulated step over four minibatches) moves no weight further than `lr`,
+    /// where the plain update's four steps move some further.
+    #[test]
+    fn accumulation_takes_one_step_per_pass() {
+        let device = Device::flex();
+        let lr = 1e-3;
+        let ppo = PpoConfig { n_envs: 4, steps_per_epoch: 800, minibatch: 200, passes: 1, lr, ..Default::default() };
+        let cfg = TrainConfig {
+            task: "box-pusher".into(),
+            seed: 3,
+            model: ModelConfig::box_pusher(Arch::Gpt2),
+            ppo,
+            warm_start: None,
+        };
+        let moved = |accumulate_grads: bool| -> f64 {
+            let cfg = TrainConfig { ppo: PpoConfig { accumulate_grads, ..cfg.ppo.clone() }, ..cfg.clone() };
+            let mut trainer = Trainer::new(cfg, &device).unwrap();
+            let before = parameters(&trainer.net);
+            trainer.run_epoch().unwrap();
+            let after = parameters(&trainer.net);
+            before.iter().zip(&after).map(|(a, b)| (a - b).abs() as f64).fold(0.0, f64::max)
+        };
+        let (accumulated, plain) = (moved(true), moved(false));
+        assert!(accumulated > 0.0 && accumulated <= lr * 1.01, "one accumulated step moved a weight by {accumulated}");
+        assert!(plain > 1.5 * lr, "four plain steps moved no weight further than {plain}");
+    }
+
+    #[test]
+    fn a_run_can_start_from_another_runs_checkpoint() {
+        let device = Device::flex();
+        let ppo = PpoConfig { n_envs: 4, steps_per_epoch: 400, minibatch: 200, ..Default::default() };
+        let cfg = TrainConfig {
+            task: "box-pusher".into(),
+            seed: 11,
+            model: ModelConfig::box_pusher(Arch::Gpt2),
+            ppo,
+            warm_start: None,
+        };
+        let mut stage1 = Trainer::new(cfg.clone(), &device).unwrap();
+        stage1.run_epoch().unwrap();
+        let bytes = stage1.checkpoint(serde_json::json!({})).unwrap().to_bytes().unwrap();
+        let tuned = Trainer::from_checkpoint(TrainConfig { seed: 12, ..cfg.clone() }, &device, &bytes).unwrap();
+        assert_eq!(tuned.epoch(), 0);
+        assert_eq!(host(tuned.net.log_std().inner()), host(stage1.net.log_std().inner()));
+        let other = TrainConfig { model: ModelConfig { embed: 2 * cfg.model.embed, ..cfg.model.clone() }, ..cfg };
+        let err = Trainer::from_checkpoint(other, &device, &bytes).err().unwrap();
+        assert!(err.contains("model config differs"), "{err}");
+        assert!(Trainer::from_checkpoint(stage1.cfg.clone(), &device, &bytes[..64]).is_err());
     }
 
     #[test]
