@@ -776,6 +776,17 @@ mod tests {
     use crate::controller::{Controller, PolicyController};
     use crate::rollout::{EpisodeOptions, evaluate};
 
+    /// A TR²-GPT2 run on box-pusher with these PPO settings.
+    fn box_pusher_run(seed: u64, ppo: PpoConfig) -> TrainConfig {
+        TrainConfig {
+            task: "box-pusher".into(),
+            seed,
+            model: ModelConfig::box_pusher(Arch::Gpt2),
+            ppo,
+            warm_start: None,
+        }
+    }
+
     fn eval_return(net: &ActorCritic, cfg: &ModelConfig, device: &Device) -> f64 {
         let traj = TrajConfig::for_policy(cfg);
         let make = |_: &TrajectoryEnv| -> Box<dyn Controller> {
@@ -798,13 +809,7 @@ mod tests {
             epochs: 10,
             ..Default::default()
         };
-        let cfg = TrainConfig {
-            task: "box-pusher".into(),
-            seed: 1332,
-            model: ModelConfig::box_pusher(Arch::Gpt2),
-            ppo,
-            warm_start: None,
-        };
+        let cfg = box_pusher_run(1332, ppo);
         let mut trainer = Trainer::new(cfg.clone(), &device).unwrap();
         let before = eval_return(&trainer.net.valid(), &cfg.model, &device);
         for _ in 0..cfg.ppo.epochs {
@@ -821,13 +826,7 @@ mod tests {
         let device = Device::flex();
         let ppo =
             PpoConfig { n_envs: 4, steps_per_epoch: 800, minibatch: 200, lr: 1e-3, bc_coef: 5.0, ..Default::default() };
-        let cfg = TrainConfig {
-            task: "box-pusher".into(),
-            seed: 8,
-            model: ModelConfig::box_pusher(Arch::Gpt2),
-            ppo,
-            warm_start: None,
-        };
+        let cfg = box_pusher_run(8, ppo);
         // The epoch's rollout is a function of the epoch and the weights, so a second collect
         // gives the same states to measure on.
         let mse_after_update = |cfg: TrainConfig| -> (f32, f32) {
@@ -874,13 +873,7 @@ mod tests {
         let device = Device::flex();
         let lr = 1e-3;
         let ppo = PpoConfig { n_envs: 4, steps_per_epoch: 800, minibatch: 200, passes: 1, lr, ..Default::default() };
-        let cfg = TrainConfig {
-            task: "box-pusher".into(),
-            seed: 3,
-            model: ModelConfig::box_pusher(Arch::Gpt2),
-            ppo,
-            warm_start: None,
-        };
+        let cfg = box_pusher_run(3, ppo);
         let moved = |accumulate_grads: bool| -> f64 {
             let cfg = TrainConfig { ppo: PpoConfig { accumulate_grads, ..cfg.ppo.clone() }, ..cfg.clone() };
             let mut trainer = Trainer::new(cfg, &device).unwrap();
@@ -898,13 +891,7 @@ mod tests {
     fn a_run_can_start_from_another_runs_checkpoint() {
         let device = Device::flex();
         let ppo = PpoConfig { n_envs: 4, steps_per_epoch: 400, minibatch: 200, ..Default::default() };
-        let cfg = TrainConfig {
-            task: "box-pusher".into(),
-            seed: 11,
-            model: ModelConfig::box_pusher(Arch::Gpt2),
-            ppo,
-            warm_start: None,
-        };
+        let cfg = box_pusher_run(11, ppo);
         let mut stage1 = Trainer::new(cfg.clone(), &device).unwrap();
         stage1.run_epoch().unwrap();
         let bytes = stage1.checkpoint(serde_json::json!({})).unwrap().to_bytes().unwrap();
@@ -921,13 +908,7 @@ mod tests {
     fn during_the_critic_warmup_only_the_critic_learns() {
         let device = Device::flex();
         let ppo = PpoConfig { n_envs: 4, steps_per_epoch: 400, minibatch: 200, critic_warmup: 1, ..Default::default() };
-        let cfg = TrainConfig {
-            task: "box-pusher".into(),
-            seed: 6,
-            model: ModelConfig::box_pusher(Arch::Gpt2),
-            ppo,
-            warm_start: None,
-        };
+        let cfg = box_pusher_run(6, ppo);
         let mut trainer = Trainer::new(cfg, &device).unwrap();
         let log_std = |t: &Trainer| host(t.net.log_std().inner());
         let start = log_std(&trainer);
@@ -944,13 +925,7 @@ mod tests {
     fn the_update_recomputes_the_rollout_log_probs() {
         let device = Device::flex();
         let ppo = PpoConfig { n_envs: 4, steps_per_epoch: 1200, minibatch: 300, ..Default::default() };
-        let cfg = TrainConfig {
-            task: "box-pusher".into(),
-            seed: 5,
-            model: ModelConfig::box_pusher(Arch::Gpt2),
-            ppo,
-            warm_start: None,
-        };
+        let cfg = box_pusher_run(5, ppo);
         let mut trainer = Trainer::new(cfg.clone(), &device).unwrap();
         let (buf, plans, _) = trainer.collect().unwrap();
         let idx: Vec<usize> = (0..buf.logp.len()).step_by(7).collect();
@@ -966,13 +941,7 @@ mod tests {
 
     #[test]
     fn configs_are_validated_once_with_clear_messages() {
-        let good = TrainConfig {
-            task: "box-pusher".into(),
-            seed: 0,
-            model: ModelConfig::box_pusher(Arch::Gpt2),
-            ppo: PpoConfig::default(),
-            warm_start: None,
-        };
+        let good = box_pusher_run(0, PpoConfig::default());
         good.validate().unwrap();
         let bad = TrainConfig { ppo: PpoConfig { n_envs: 7, ..PpoConfig::default() }, ..good.clone() };
         assert!(bad.validate().unwrap_err().contains("divisible by ppo.n_envs"));
