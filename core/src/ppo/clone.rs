@@ -16,7 +16,7 @@ use rand::RngExt;
 use rand::seq::SliceRandom;
 use serde::{Deserialize, Serialize};
 
-use super::{Buffer, Trainer, gather_inputs, host, prefill, step_input};
+use super::{Buffer, Trainer, gather_inputs, host, oracle_label, prefill, step_input};
 use crate::controller::Controller;
 use crate::rollout::TRAIN_SEED_BASE;
 use crate::task;
@@ -161,7 +161,7 @@ impl Trainer {
                 if !live[i] {
                     continue;
                 }
-                let label: Vec<f32> = oracles[i].act(&envs[i], &obs[i]).iter().map(|a| a.clamp(-1.0, 1.0)).collect();
+                let label = oracle_label(oracles[i].as_mut(), &envs[i], &obs[i]);
                 buf.actions.extend_from_slice(&label);
                 buf.plan_id.push(plan_of[i]);
                 let action = if rng.random::<f64>() < takeover {

@@ -481,7 +481,7 @@ impl Trainer {
             }
             buf.actions.extend_from_slice(&actions);
             for (oracle, (env, o)) in oracles.iter_mut().zip(envs.iter().zip(&obs)) {
-                buf.labels.extend(oracle.act(env, o).iter().map(|a| a.clamp(-1.0, 1.0)));
+                buf.labels.extend(oracle_label(oracle.as_mut(), env, o));
             }
             let results = step_all(&mut envs, &actions, m.act_dim)?;
             let mut ended = Vec::new();
@@ -561,6 +561,7 @@ impl Trainer {
         let scale = if p.accumulate_grads { 1.0 / per_pass as f32 } else { 1.0 };
         let actor_learns = self.epoch >= p.critic_warmup;
         'passes: for _ in 0..p.passes {
+            // Under accumulation: this pass's sums and gradients, committed at its end.
             let mut pass = LossSums::default();
             let (mut acc_pi, mut acc_v) = (GradientsAccumulator::new(), GradientsAccumulator::new());
             for _ in 0..per_pass {
@@ -612,8 +613,8 @@ impl Trainer {
                 #[cfg(not(feature = "parallel"))]
                 let (a, (v_loss, v_grads)) = (actor(), critic());
                 let (p_loss, mb_kl, clipfrac, bc_mse, p_grads) = a?;
-                pass.add(p_loss, v_loss, mb_kl as f64, clipfrac as f64, bc_mse);
                 if p.accumulate_grads {
+                    pass.add(p_loss, v_loss, mb_kl as f64, clipfrac as f64, bc_mse);
                     acc_pi.accumulate(&self.net, p_grads);
                     acc_v.accumulate(&self.net, v_grads);
                     continue;
@@ -622,7 +623,7 @@ impl Trainer {
                 if mb_kl > threshold {
                     break 'passes;
                 }
-                sums.merge(std::mem::take(&mut pass));
+                sums.add(p_loss, v_loss, mb_kl as f64, clipfrac as f64, bc_mse);
                 if actor_learns {
                     self.net = self.optim.step(p.lr, self.net.clone(), p_grads);
                 }
@@ -754,6 +755,11 @@ fn values_of(
 
 type Stepped = (TrajObs, crate::env::StepResult);
 
+/// The oracle's action at `obs` as a training label: clamped to the action range the policy's mean can reach.
+fn oracle_label(oracle: &mut dyn Controller, env: &TrajectoryEnv, obs: &TrajObs) -> Vec<f32> {
+    oracle.act(env, obs).iter().map(|a| a.clamp(-1.0, 1.0)).collect()
+}
+
 /// Steps every env with its slice of `actions`; in parallel where rayon is on.
 fn step_all(envs: &mut [TrajectoryEnv], actions: &[f32], act_dim: usize) -> Result<Vec<Stepped>, String> {
     #[cfg(feature = "parallel")]
@@ -835,7 +841,7 @@ mod tests {
             let (buf, update_plans, _) = trainer.collect().unwrap();
             let idx: Vec<usize> = (0..probe.logp.len()).collect();
             let batch = probe.minibatch(&idx, &plans, &cfg.model, &device);
-            let labels = tensor2(probe.labels.clone(), idx.len(), cfg.model.act_dim, &device);
+            let labels = batch.labels.clone().expect("a guided rollout labels every sample");
             let mse = |t: &Trainer| {
                 let mean = t.net.actor_mean(&batch.plans, &batch.input);
                 host((mean - labels.clone()).powi_scalar(2).mean().inner())[0]
