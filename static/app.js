@@ -308,7 +308,7 @@ function render3d(cur) {
   const att = attentionVector(cur.attention);
   const shown = st.layoutMode ? { ...f, scene: { ...f.scene }, plan: [], tokens: [] } : f;
   view3d.update(shown, att, heat);
-  if (st.layoutMode) view3d.showLayout(st.layout, st.staticScene.half);
+  if (st.layoutMode || view3d.layoutMeshes?.length) view3d.showLayout(st.layoutMode ? st.layout : [], st.staticScene.half);
   renderStats(cur);
   renderAttention(att);
   renderTimeline();

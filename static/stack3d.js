@@ -29,14 +29,14 @@ export class StackView {
     this.raycaster = new THREE.Raycaster();
     this.dynamic = new THREE.Group();
     this.fixed = new THREE.Group();
-    this.scene.add(this.fixed, this.dynamic);
+    this.layout = new THREE.Group();
+    this.scene.add(this.fixed, this.dynamic, this.layout);
     this.blocks = [];
   }
 
   // The static parts of an episode: table and goal markers.
   setStatic(s) {
-    this.fixed.traverse((o) => { o.geometry?.dispose(); o.material?.dispose(); });
-    this.fixed.clear();
+    disposeAll(this.fixed);
     this.half = s.half;
     const t = s.table_half;
     const table = new THREE.Mesh(new THREE.PlaneGeometry(2 * t, 2 * t), new THREE.MeshLambertMaterial({ color: 0xdfe3ea }));
@@ -58,66 +58,94 @@ export class StackView {
     }
     this.fingerHalf = s.finger_half;
     this.drop = s.finger_drop;
+    this.buildDynamic();
+  }
+
+  // The moving meshes of an episode are made once here; each frame only moves and recolours
+  // them, and the plan's lines and tokens are rebuilt only when the plan changes.
+  buildDynamic() {
+    disposeAll(this.dynamic);
+    this.blockBox = new THREE.BoxGeometry(2 * this.half, 2 * this.half, 2 * this.half);
     this.blocks = [];
+    const mesh = (geometry, color) => new THREE.Mesh(geometry, new THREE.MeshLambertMaterial({ color }));
+    this.palm = mesh(new THREE.BoxGeometry(0.11, 0.03, 0.02), GREY);
+    this.stem = mesh(new THREE.CylinderGeometry(0.012, 0.012, 0.12), 0x8b93a7);
+    this.stem.rotation.x = Math.PI / 2;
+    const fh = this.fingerHalf;
+    const fingerBox = new THREE.BoxGeometry(2 * fh[0], 2 * fh[1], 2 * fh[2] + (this.drop - fh[2]));
+    this.fingers = [mesh(fingerBox, 0x3c4458), mesh(fingerBox, 0x3c4458)];
+    this.ring = new THREE.Mesh(new THREE.TorusGeometry(0.02, 0.003, 6, 24), new THREE.MeshBasicMaterial({ color: BLUE }));
+    this.planGroup = new THREE.Group();
+    this.planKey = null;
+    this.dots = [];
+    this.dot = new THREE.SphereGeometry(1, 10, 8);
+    this.dynamic.add(this.palm, this.stem, ...this.fingers, this.ring, this.planGroup);
   }
 
   // One frame: bodies, the plan and its tokens (att: per-token 0…1 or null).
   update(f, att, heat) {
     const s = f.scene;
-    // Each frame rebuilds the moving meshes; free the old ones' GPU buffers first.
-    this.dynamic.traverse((o) => { o.geometry?.dispose(); o.material?.dispose(); });
-    this.dynamic.clear();
-    const box = new THREE.BoxGeometry(2 * this.half, 2 * this.half, 2 * this.half);
-    this.blocks = s.blocks.map((b, i) => {
-      const m = new THREE.Mesh(box, new THREE.MeshLambertMaterial({ color: i === s.current ? RED : 0xd9694f }));
+    while (this.blocks.length < s.blocks.length) {
+      const m = new THREE.Mesh(this.blockBox, new THREE.MeshLambertMaterial());
+      m.userData.block = this.blocks.length;
+      this.blocks.push(m);
+      this.dynamic.add(m);
+    }
+    this.blocks.forEach((m, i) => {
+      const b = s.blocks[i];
+      m.visible = b !== undefined;
+      if (!b) return;
+      m.material.color.set(i === s.current ? RED : 0xd9694f);
       m.position.set(...b.at);
       const [w, x, y, z] = b.rotation;
       m.quaternion.set(x, y, z, w);
-      m.userData.block = i;
-      this.dynamic.add(m);
-      return m;
     });
     const [hx, hy, hz] = s.hand;
-    const palm = new THREE.Mesh(new THREE.BoxGeometry(0.11, 0.03, 0.02), new THREE.MeshLambertMaterial({ color: GREY }));
-    palm.position.set(hx, hy, hz);
-    const stem = new THREE.Mesh(new THREE.CylinderGeometry(0.012, 0.012, 0.12), new THREE.MeshLambertMaterial({ color: 0x8b93a7 }));
-    stem.rotation.x = Math.PI / 2;
-    stem.position.set(hx, hy, hz + 0.07);
-    this.dynamic.add(palm, stem);
+    this.palm.position.set(hx, hy, hz);
+    this.stem.position.set(hx, hy, hz + 0.07);
     const fh = this.fingerHalf;
     [1, -1].forEach((side, i) => {
-      const open = s.openings[i];
-      const finger = new THREE.Mesh(new THREE.BoxGeometry(2 * fh[0], 2 * fh[1], 2 * fh[2] + (this.drop - fh[2])),
-        new THREE.MeshLambertMaterial({ color: 0x3c4458 }));
-      finger.position.set(hx + side * (open + fh[0]), hy, hz - this.drop + (this.drop - fh[2]) / 2);
-      this.dynamic.add(finger);
+      this.fingers[i].position.set(hx + side * (s.openings[i] + fh[0]), hy, hz - this.drop + (this.drop - fh[2]) / 2);
     });
-    const line = (pts, color) => {
-      if (pts.length < 2) return;
-      const g = new THREE.BufferGeometry().setFromPoints(pts.map((p) => new THREE.Vector3(...p)));
-      this.dynamic.add(new THREE.Line(g, new THREE.LineBasicMaterial({ color })));
-    };
-    line(f.plan.map((p) => p.slice(0, 3)), BLUE);
-    line(f.plan.map((p) => p.slice(3, 6)), ORANGE);
-    const dot = new THREE.SphereGeometry(1, 10, 8);
-    f.tokens.forEach((t, i) => {
+    const key = JSON.stringify([f.plan, f.tokens]);
+    if (key !== this.planKey) {
+      this.planKey = key;
+      this.buildPlan(f);
+    }
+    this.dots.forEach((m, i) => {
       const a = att ? att[i] ?? 0 : null;
-      const m = new THREE.Mesh(dot, new THREE.MeshBasicMaterial({ color: a === null ? ORANGE : new THREE.Color(heat(a)) }));
+      m.material.color.set(a === null ? ORANGE : new THREE.Color(heat(a)));
       m.scale.setScalar(a === null ? 0.005 : 0.004 + 0.008 * a);
-      m.position.set(t[0], t[1], t[2]);
-      this.dynamic.add(m);
     });
     const matched = f.plan[f.farthest];
-    if (matched) {
-      const ring = new THREE.Mesh(new THREE.TorusGeometry(0.02, 0.003, 6, 24), new THREE.MeshBasicMaterial({ color: BLUE }));
-      ring.position.set(matched[0], matched[1], matched[2]);
-      this.dynamic.add(ring);
-    }
+    this.ring.visible = matched !== undefined;
+    if (matched) this.ring.position.set(matched[0], matched[1], matched[2]);
     this.draw();
   }
 
-  // Goals a person is placing (custom layout mode), as purple outlines.
+  // The plan's hand path (blue), block path (orange) and one dot per plan token.
+  buildPlan(f) {
+    // The dots share one sphere geometry, kept across plans.
+    this.planGroup.traverse((o) => { if (o.geometry !== this.dot) o.geometry?.dispose(); o.material?.dispose(); });
+    this.planGroup.clear();
+    const line = (pts, color) => {
+      if (pts.length < 2) return;
+      const g = new THREE.BufferGeometry().setFromPoints(pts.map((p) => new THREE.Vector3(...p)));
+      this.planGroup.add(new THREE.Line(g, new THREE.LineBasicMaterial({ color })));
+    };
+    line(f.plan.map((p) => p.slice(0, 3)), BLUE);
+    line(f.plan.map((p) => p.slice(3, 6)), ORANGE);
+    this.dots = f.tokens.map((t) => {
+      const m = new THREE.Mesh(this.dot, new THREE.MeshBasicMaterial());
+      m.position.set(t[0], t[1], t[2]);
+      this.planGroup.add(m);
+      return m;
+    });
+  }
+
+  // Goals a person is placing (custom layout mode), as purple outlines; an empty list hides them.
   showLayout(goals, half) {
+    disposeAll(this.layout);
     const box = new THREE.BoxGeometry(2 * half, 2 * half, 2 * half);
     this.layoutMeshes = goals.map((g, i) => {
       const e = new THREE.LineSegments(new THREE.EdgesGeometry(box), new THREE.LineBasicMaterial({ color: 0x8e44ad }));
@@ -125,7 +153,7 @@ export class StackView {
       e.position.set(...g);
       m.position.set(...g);
       m.userData.goal = i;
-      this.dynamic.add(e, m);
+      this.layout.add(e, m);
       return m;
     });
     this.draw();
@@ -148,7 +176,7 @@ export class StackView {
 
   // The block under the mouse, or null.
   pickBlock(e) {
-    const hit = this.ray(e).intersectObjects(this.blocks)[0];
+    const hit = this.ray(e).intersectObjects(this.blocks.filter((m) => m.visible))[0];
     return hit ? hit.object.userData.block : null;
   }
 
@@ -163,4 +191,11 @@ export class StackView {
     const v = new THREE.Vector3(...xyz).project(this.camera);
     return [(v.x + 1) / 2 * this.canvas.width, (1 - v.y) / 2 * this.canvas.height];
   }
+}
+
+// Frees the GPU buffers of everything under `group` and empties it (disposing a shared
+// geometry twice is harmless in three.js).
+function disposeAll(group) {
+  group.traverse((o) => { o.geometry?.dispose(); o.material?.dispose(); });
+  group.clear();
 }
