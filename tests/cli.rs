@@ -65,16 +65,32 @@ fn rollout_is_deterministic_and_reports_a_digest() {
     let b = json(&["rollout", "--task", "box-pusher", "--controller", "oracle", "--seed", "7", "--json"]);
     assert_eq!(a, b);
     assert_eq!(a["report"]["digest"].as_str().unwrap().len(), 64);
+    // The oracle solves this seed, so it got through most of its plan (success is the box at the
+    // goal, which may come a state or two before the plan's last).
+    assert_eq!(a["report"]["success"], true, "{a}");
+    let (matched, len) = (a["report"]["matched"].as_u64().unwrap(), a["report"]["plan_len"].as_u64().unwrap());
+    assert!(matched < len && 2 * matched >= len, "{a}");
 }
 
 #[test]
 fn eval_reports_the_documented_fields() {
     let v =
         json(&["eval", "--task", "box-pusher", "--controller", "oracle", "--episodes", "16", "--seed", "0", "--json"]);
-    for key in ["task", "episodes", "seed", "successes", "success_rate", "stderr"] {
+    for key in [
+        "task",
+        "episodes",
+        "seed",
+        "successes",
+        "success_rate",
+        "stderr",
+        "success_steps_mean",
+        "failed_progress_mean",
+    ] {
         assert!(v.get(key).is_some(), "missing {key}: {v}");
     }
     assert_eq!(v["episodes"], 16);
+    let steps = v["success_steps_mean"].as_f64().unwrap();
+    assert!(steps > 0.0 && steps <= 200.0, "solved episodes fit box-pusher's 200 steps: {v}");
     let human = tr2(&["eval", "--task", "box-pusher", "--episodes", "4"]).unwrap();
     assert!(human.starts_with("box-pusher: Oracle success"), "{human}");
 }

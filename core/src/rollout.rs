@@ -64,8 +64,20 @@ pub struct EpisodeReport {
     pub ret: f32,
     /// Plans followed (1 without re-planning).
     pub plans: usize,
+    /// The farthest index the matcher reached on the plan followed at the end (for a build in
+    /// parts, the current part's plan).
+    pub matched: usize,
+    /// That plan's length in full-resolution states.
+    pub plan_len: usize,
     /// SHA-256 (hex) over every observation, action and reward bit of the episode.
     pub digest: String,
+}
+
+impl EpisodeReport {
+    /// The fraction of the final plan matched, 0…1.
+    pub fn progress(&self) -> f64 {
+        if self.plan_len < 2 { 0.0 } else { self.matched as f64 / (self.plan_len - 1) as f64 }
+    }
 }
 
 /// Why an episode could not run.
@@ -154,7 +166,16 @@ pub fn run_episode(
             since_plan = 0;
         }
     };
-    Ok(EpisodeReport { seed, success, steps, ret, plans: env.plans_made(), digest: digest.hex() })
+    Ok(EpisodeReport {
+        seed,
+        success,
+        steps,
+        ret,
+        plans: env.plans_made(),
+        matched: env.match_state().farthest,
+        plan_len: env.plan().full.len(),
+        digest: digest.hex(),
+    })
 }
 
 /// A success rate over fixed seeds, with the fields the CLI prints.
@@ -174,6 +195,11 @@ pub struct EvalReport {
     pub stderr: f64,
     /// Mean episode return.
     pub return_mean: f64,
+    /// Mean length of the solved episodes (0 when none): how much of the time limit success needs.
+    pub success_steps_mean: f64,
+    /// Mean fraction of its plan a failed episode matched, `matched / (plan_len - 1)` (0 when none
+    /// failed): whether failures stall early or run out of time near the end.
+    pub failed_progress_mean: f64,
 }
 
 impl EvalReport {
@@ -183,8 +209,21 @@ impl EvalReport {
         let successes = episodes.iter().filter(|e| e.success).count();
         let p = if n == 0 { 0.0 } else { successes as f64 / n as f64 };
         let stderr = if n == 0 { 0.0 } else { (p * (1.0 - p) / n as f64).sqrt() };
-        let return_mean = if n == 0 { 0.0 } else { episodes.iter().map(|e| e.ret as f64).sum::<f64>() / n as f64 };
-        Self { task: task.to_string(), episodes: n, seed, successes, success_rate: p, stderr, return_mean }
+        let mean = |xs: Vec<f64>| if xs.is_empty() { 0.0 } else { xs.iter().sum::<f64>() / xs.len() as f64 };
+        let return_mean = mean(episodes.iter().map(|e| e.ret as f64).collect());
+        let success_steps_mean = mean(episodes.iter().filter(|e| e.success).map(|e| e.steps as f64).collect());
+        let failed_progress_mean = mean(episodes.iter().filter(|e| !e.success).map(EpisodeReport::progress).collect());
+        Self {
+            task: task.to_string(),
+            episodes: n,
+            seed,
+            successes,
+            success_rate: p,
+            stderr,
+            return_mean,
+            success_steps_mean,
+            failed_progress_mean,
+        }
     }
 }
 
@@ -251,10 +290,25 @@ mod tests {
 
     #[test]
     fn stderr_by_hand() {
-        let ep = |success| EpisodeReport { seed: 0, success, steps: 1, ret: 1.0, plans: 1, digest: String::new() };
-        let r = EvalReport::from_episodes("t", 0, &[ep(true), ep(false), ep(false), ep(false)]);
+        let ep = |success, steps, matched| EpisodeReport {
+            seed: 0,
+            success,
+            steps,
+            ret: 1.0,
+            plans: 1,
+            matched,
+            plan_len: 11,
+            digest: String::new(),
+        };
+        let r = EvalReport::from_episodes(
+            "t",
+            0,
+            &[ep(true, 40, 10), ep(false, 99, 2), ep(false, 99, 5), ep(false, 99, 8)],
+        );
         assert_eq!(r.successes, 1);
         assert!((r.success_rate - 0.25).abs() < 1e-12);
         assert!((r.stderr - (0.25f64 * 0.75 / 4.0).sqrt()).abs() < 1e-12);
+        assert_eq!(r.success_steps_mean, 40.0);
+        assert!((r.failed_progress_mean - 0.5).abs() < 1e-12, "(0.2 + 0.5 + 0.8) / 3");
     }
 }

@@ -450,11 +450,13 @@ fn rollout_one(
     } else {
         writeln!(
             out,
-            "{task_id} seed {seed}: success={} steps={} return={:.2} plans={} digest={}",
+            "{task_id} seed {seed}: success={} steps={} return={:.2} plans={} matched={}/{} digest={}",
             report.success,
             report.steps,
             report.ret,
             report.plans,
+            report.matched,
+            report.plan_len.saturating_sub(1),
             &report.digest[..16]
         )?;
     }
@@ -602,7 +604,7 @@ fn print_figures(figures: &std::collections::BTreeMap<String, f64>, json: bool, 
 
 /// The one-line human summary of an evaluation.
 fn summary(who: &str, r: &rollout::EvalReport) -> String {
-    format!(
+    let mut line = format!(
         "{}: {who} success {:.1}% ± {:.1}% ({}/{} episodes, seeds {}..{}), mean return {:.1}",
         r.task,
         100.0 * r.success_rate,
@@ -612,7 +614,14 @@ fn summary(who: &str, r: &rollout::EvalReport) -> String {
         r.seed,
         r.seed + r.episodes as u64,
         r.return_mean
-    )
+    );
+    if r.successes > 0 {
+        line += &format!("; solved in {:.0} steps on average", r.success_steps_mean);
+    }
+    if r.successes < r.episodes {
+        line += &format!("; the failures matched {:.0}% of their plan", 100.0 * r.failed_progress_mean);
+    }
+    line
 }
 
 fn serve(addr: std::net::SocketAddr, runs_dir: PathBuf, static_dir: PathBuf, skip_web_build: bool) -> Result<()> {
