@@ -126,8 +126,7 @@ export class StackView {
   // The plan's hand path (blue), block path (orange) and one dot per plan token.
   buildPlan(f) {
     // The dots share one sphere geometry, kept across plans.
-    this.planGroup.traverse((o) => { if (o.geometry !== this.dot) o.geometry?.dispose(); o.material?.dispose(); });
-    this.planGroup.clear();
+    disposeAll(this.planGroup, this.dot);
     const line = (pts, color) => {
       if (pts.length < 2) return;
       const g = new THREE.BufferGeometry().setFromPoints(pts.map((p) => new THREE.Vector3(...p)));
@@ -193,9 +192,12 @@ export class StackView {
   }
 }
 
-// Frees the GPU buffers of everything under `group` and empties it (disposing a shared
-// geometry twice is harmless in three.js).
-function disposeAll(group) {
-  group.traverse((o) => { o.geometry?.dispose(); o.material?.dispose(); });
+// Frees the GPU buffers of everything under `group` except the geometry `keep`, and empties it
+// (disposing a shared geometry twice is harmless in three.js).
+function disposeAll(group, keep = null) {
+  group.traverse((o) => {
+    if (o.geometry !== keep) o.geometry?.dispose();
+    o.material?.dispose();
+  });
   group.clear();
 }
