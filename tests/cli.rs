@@ -127,12 +127,18 @@ fn train_resume_and_eval_a_checkpoint() {
     // A second fresh run into the same folder is refused rather than overwriting it.
     assert!(tr2(&args).unwrap_err().contains("already holds a run"));
     // An override on resume holds for the rest of the run: the folder's config records it.
-    let resume =
-        ["train", "--run-dir", run_s, "--resume", "--no-progress", "--max-epochs", "1", "--set", "ppo.epochs=3"];
+    // Validation is switched on here, so epoch 2 is also evaluated on held-out seeds.
+    let mut resume = vec!["train", "--run-dir", run_s, "--resume", "--no-progress", "--max-epochs", "1"];
+    resume.extend(["--set", "ppo.epochs=3", "--set", "validation.every=1", "--set", "validation.episodes=2"]);
     let out = tr2(&resume).unwrap();
-    assert!(out.contains("done after epoch 2"), "{out}");
+    assert!(out.contains("done after epoch 2") && out.contains("validation "), "{out}");
     let saved = std::fs::read_to_string(run.join("config.toml")).unwrap();
-    assert!(saved.contains("epochs = 3"), "{saved}");
+    assert!(saved.contains("epochs = 3") && saved.contains("every = 1"), "{saved}");
+    let validation = std::fs::read_to_string(run.join("validation.jsonl")).unwrap();
+    let line: Value = serde_json::from_str(validation.trim()).unwrap();
+    assert_eq!((line["epoch"].as_u64(), line["episodes"].as_u64()), (Some(2), Some(2)), "{validation}");
+    assert_eq!(line["seed"].as_u64(), Some(1 << 31));
+    assert!(run.join("best_validation.safetensors").exists());
     // A fine-tuning stage: a new run from the first run's weights, with accumulated updates.
     let latest = run.join("latest.safetensors");
     let ft = dir.join("finetune");

@@ -1,8 +1,10 @@
 //! `tr2 train`: TOML configs with `--set` overrides, resumable run folders,
-//! metrics logs and the `latest` / `best_return` / `best_success` checkpoints.
+//! metrics logs and the `latest` / `best_return` / `best_success` checkpoints
+//! (and `best_validation` when the config's `validation.every` is set).
 //!
 //! A run folder holds `config.toml` (resolved), `metrics.jsonl`, `metrics.csv`,
-//! `latest.safetensors`, `optimizer.bin`, `best_*.safetensors`, and
+//! `validation.jsonl` (if validating), `latest.safetensors`, `optimizer.bin`,
+//! `best_*.safetensors`, and
 //! `progress.json`, written last after each epoch: it is the commit point that
 //! `--resume` continues from.
 
@@ -64,6 +66,8 @@ fn set_path(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<()
 struct Best {
     best_return: Option<f64>,
     best_success: Option<f64>,
+    #[serde(default)]
+    best_validation: Option<f64>,
 }
 
 /// Writes `bytes` to `path` atomically (temp file, then rename).
@@ -190,18 +194,31 @@ pub fn train(args: &TrainArgs, out: &mut dyn Write, stop: Arc<AtomicBool>, on_ep
             best.best_success = Some(m.success_rate);
             write_atomic(&dir.join("best_success.safetensors"), &bytes)?;
         }
+        let validation = if trainer.validation_due() { Some(trainer.validate()?) } else { None };
+        if let Some(v) = &validation {
+            let mut line = serde_json::to_value(v)?;
+            line["epoch"] = m.epoch.into();
+            append(&dir.join("validation.jsonl"), &(serde_json::to_string(&line)? + "\n"))?;
+            if best.best_validation.is_none_or(|b| v.success_rate > b) {
+                best.best_validation = Some(v.success_rate);
+                write_atomic(&dir.join("best_validation.safetensors"), &bytes)?;
+            }
+        }
         write_atomic(&dir.join("best.json"), &serde_json::to_vec(&best)?)?;
         write_atomic(&dir.join("optimizer.bin"), &trainer.optimizer_bytes().map_err(anyhow::Error::msg)?)?;
         write_atomic(&dir.join("progress.json"), &serde_json::to_vec(&trainer.progress())?)?;
         on_epoch(&m, &ck);
         bar.set_position(m.epoch as u64);
-        let msg = format!(
+        let mut msg = format!(
             "steps {} {:.0} sps return {:.1} success {:.1}%",
             m.env_steps,
             m.sps,
             m.return_mean,
             100.0 * m.success_rate
         );
+        if let Some(v) = &validation {
+            msg += &format!(" validation {:.1}%", 100.0 * v.success_rate);
+        }
         bar.set_message(msg.clone());
         if !args.progress {
             writeln!(out, "epoch {} {msg}", m.epoch)?;
@@ -270,7 +287,7 @@ pub fn read_metrics(dir: &Path) -> Result<Vec<EpochMetrics>> {
     text.lines().filter(|l| !l.trim().is_empty()).map(|l| Ok(serde_json::from_str(l)?)).collect()
 }
 
-/// Drops metric lines past the last committed epoch (a run killed mid-epoch may have written them).
+/// Drops metric and validation lines past the last committed epoch (a run killed mid-epoch may have written them).
 fn truncate_metrics(dir: &Path, epochs: usize) -> Result<()> {
     let text = std::fs::read_to_string(dir.join("metrics.jsonl")).unwrap_or_default();
     let kept: Vec<&str> = text.lines().take(epochs).collect();
@@ -285,6 +302,17 @@ fn truncate_metrics(dir: &Path, epochs: usize) -> Result<()> {
         csv.push_str(&(csv_line(&m) + "\n"));
     }
     write_atomic(&dir.join("metrics.csv"), csv.as_bytes())?;
+    let path = dir.join("validation.jsonl");
+    if let Ok(text) = std::fs::read_to_string(&path) {
+        let committed = |l: &&str| {
+            serde_json::from_str::<serde_json::Value>(l)
+                .ok()
+                .and_then(|v| v["epoch"].as_u64())
+                .is_some_and(|e| e <= epochs as u64)
+        };
+        let kept: String = text.lines().filter(committed).map(|l| format!("{l}\n")).collect();
+        write_atomic(&path, kept.as_bytes())?;
+    }
     Ok(())
 }
 

@@ -273,6 +273,7 @@ mod tests {
             model: ModelConfig::box_pusher(Arch::Gpt2),
             ppo: PpoConfig { n_envs: 4, steps_per_epoch: 400, minibatch: 100, ..PpoConfig::default() },
             warm_start: Some(ws),
+            validation: Default::default(),
         };
         let mut trainer = Trainer::new(cfg, &Device::flex()).unwrap();
         let mut seen = Vec::new();

@@ -16,11 +16,11 @@ use rand::seq::SliceRandom;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
-use crate::controller::Controller;
+use crate::controller::{Controller, PolicyController};
 use crate::model::checkpoint::{Checkpoint, CheckpointHeader, FORMAT_VERSION};
 use crate::model::policy::{StepInput, tensor2};
 use crate::model::{ActorCritic, Arch, FrameBatch, ModelConfig, PlanBatch, PolicyCache};
-use crate::rollout::TRAIN_SEED_BASE;
+use crate::rollout::{self, EpisodeOptions, EvalReport, RolloutError, TRAIN_SEED_BASE};
 use crate::task::{self, TaskError};
 use crate::traj_env::{TrajConfig, TrajObs, TrajectoryEnv};
 
@@ -101,6 +101,32 @@ pub struct TrainConfig {
     /// Clone the oracle into the actor before the first epoch (not in the paper; see [`clone`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub warm_start: Option<clone::WarmStartConfig>,
+    /// Deterministic evaluation on held-out seeds during training (not in the reference).
+    #[serde(default)]
+    pub validation: ValidationConfig,
+}
+
+/// Seeds of validation episodes start here: above the eval seeds people use (0, 1, …) and below
+/// [`TRAIN_SEED_BASE`], so validation never sees a test maze or a training one.
+pub const VALIDATION_SEED_BASE: u64 = 1 << 31;
+
+/// Periodic evaluation of the deterministic policy on fixed held-out seeds of the training task,
+/// so that a checkpoint can be chosen on episodes that are neither trained on nor reported.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ValidationConfig {
+    /// Validate after every `every`-th epoch; 0 turns validation off.
+    pub every: usize,
+    /// Episodes per validation.
+    pub episodes: usize,
+    /// Episode i uses env seed `seed + i`.
+    pub seed: u64,
+}
+
+impl Default for ValidationConfig {
+    fn default() -> Self {
+        Self { every: 0, episodes: 64, seed: VALIDATION_SEED_BASE }
+    }
 }
 
 impl TrainConfig {
@@ -109,6 +135,12 @@ impl TrainConfig {
         self.model.validate()?;
         if let Some(ws) = &self.warm_start {
             ws.validate()?;
+        }
+        let v = &self.validation;
+        if v.every > 0 && (v.episodes == 0 || v.seed.saturating_add(v.episodes as u64) > TRAIN_SEED_BASE) {
+            return Err(format!(
+                "validation: need episodes >= 1 and seed + episodes <= {TRAIN_SEED_BASE} (training seeds start there)"
+            ));
         }
         let p = &self.ppo;
         let t = task::make(&self.task).map_err(|e| e.to_string())?;
@@ -369,6 +401,26 @@ impl Trainer {
             },
             net: self.net.valid(),
         })
+    }
+
+    /// Whether this epoch count is due a validation (`validation.every` divides it).
+    pub fn validation_due(&self) -> bool {
+        let every = self.cfg.validation.every;
+        every > 0 && self.epoch > 0 && self.epoch.is_multiple_of(every)
+    }
+
+    /// Runs the current deterministic policy on the validation seeds, as `tr2 eval` would (stop at
+    /// the first success, the task's episode length).
+    pub fn validate(&self) -> Result<EvalReport, RolloutError> {
+        let v = &self.cfg.validation;
+        let m = &self.cfg.model;
+        let net = self.net.valid();
+        let device = self.device.clone().inner();
+        let make = |_: &TrajectoryEnv| -> Box<dyn Controller> {
+            Box::new(PolicyController::new(net.clone(), m.clone(), &device))
+        };
+        let opts = EpisodeOptions::default();
+        Ok(rollout::evaluate(&self.cfg.task, &TrajConfig::for_policy(m), v.episodes, v.seed, &opts, &make)?.0)
     }
 
     /// The optimiser state, serialised.
@@ -790,6 +842,7 @@ mod tests {
             model: ModelConfig::box_pusher(Arch::Gpt2),
             ppo,
             warm_start: None,
+            validation: ValidationConfig::default(),
         }
     }
 
@@ -908,6 +961,34 @@ mod tests {
         let err = Trainer::from_checkpoint(other, &device, &bytes).err().unwrap();
         assert!(err.contains("model config differs"), "{err}");
         assert!(Trainer::from_checkpoint(stage1.cfg.clone(), &device, &bytes[..64]).is_err());
+    }
+
+    #[test]
+    fn validation_runs_the_deterministic_policy_on_its_own_seeds() {
+        let device = Device::flex();
+        let ppo = PpoConfig { n_envs: 4, steps_per_epoch: 400, minibatch: 200, ..Default::default() };
+        let validation = ValidationConfig { every: 2, episodes: 3, ..Default::default() };
+        let cfg = TrainConfig { validation, ..box_pusher_run(13, ppo) };
+        let mut trainer = Trainer::new(cfg.clone(), &device).unwrap();
+        assert!(!trainer.validation_due(), "nothing to validate before the first epoch");
+        trainer.run_epoch().unwrap();
+        assert!(!trainer.validation_due());
+        trainer.run_epoch().unwrap();
+        assert!(trainer.validation_due());
+        let report = trainer.validate().unwrap();
+        assert_eq!((report.episodes, report.seed), (3, VALIDATION_SEED_BASE));
+        // The same as evaluating the epoch's checkpoint by hand, as `tr2 eval` does.
+        let ck = trainer.checkpoint(serde_json::json!({})).unwrap();
+        let make = |_: &TrajectoryEnv| -> Box<dyn Controller> {
+            Box::new(PolicyController::new(ck.net.clone(), cfg.model.clone(), &device))
+        };
+        let traj = TrajConfig::for_policy(&cfg.model);
+        let by_hand =
+            rollout::evaluate("box-pusher", &traj, 3, VALIDATION_SEED_BASE, &EpisodeOptions::default(), &make).unwrap();
+        assert_eq!(report, by_hand.0);
+        let bad = ValidationConfig { every: 1, seed: TRAIN_SEED_BASE - 1, episodes: 2 };
+        let err = TrainConfig { validation: bad, ..cfg }.validate().unwrap_err();
+        assert!(err.contains("validation"), "{err}");
     }
 
     #[test]
