@@ -4,8 +4,11 @@
 use serde::Serialize;
 use sha2::{Digest, Sha256};
 
-use crate::controller::Controller;
+use burn::tensor::Device;
+
+use crate::controller::{Controller, PolicyController};
 use crate::env::EnvError;
+use crate::model::{ActorCritic, ModelConfig};
 use crate::plan::PlanError;
 use crate::task::{self, TaskError};
 use crate::traj_env::{TrajConfig, TrajectoryEnv};
@@ -250,6 +253,24 @@ pub fn evaluate(
     let reports: Result<Vec<_>, _> = (0..episodes as u64).map(run).collect();
     let reports = reports?;
     Ok((EvalReport::from_episodes(task_id, seed, &reports), reports))
+}
+
+/// [`evaluate`] with a policy's deterministic mean action (`net` holds inference weights), on the
+/// trajectory settings its model config needs: what `tr2 eval --checkpoint` and training's
+/// validation both run.
+pub fn evaluate_policy(
+    task_id: &str,
+    net: &ActorCritic,
+    model: &ModelConfig,
+    episodes: usize,
+    seed: u64,
+    opts: &EpisodeOptions,
+    device: &Device,
+) -> Result<(EvalReport, Vec<EpisodeReport>), RolloutError> {
+    let make = |_: &TrajectoryEnv| -> Box<dyn Controller> {
+        Box::new(PolicyController::new(net.clone(), model.clone(), device))
+    };
+    evaluate(task_id, &TrajConfig::for_policy(model), episodes, seed, opts, &make)
 }
 
 #[cfg(test)]

@@ -542,13 +542,8 @@ fn eval_checkpoints(
     let mut reports = Vec::new();
     for file in checkpoint_files(path)? {
         let ck = load_policy(&file, task_id)?;
-        let m = ck.header.model.clone();
-        let traj = TrajConfig::for_policy(&m);
-        let net = ck.net;
-        let make = |_: &TrajectoryEnv| -> Box<dyn Controller> {
-            Box::new(PolicyController::new(net.clone(), m.clone(), &device))
-        };
-        let (report, _) = rollout::evaluate(task_id, &traj, episodes, seed, &args.options(), &make)?;
+        let (report, _) =
+            rollout::evaluate_policy(task_id, &ck.net, &ck.header.model, episodes, seed, &args.options(), &device)?;
         reports.push((file, report));
     }
     if reports.len() == 1 {

@@ -16,7 +16,7 @@ use rand::seq::SliceRandom;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
-use crate::controller::{Controller, PolicyController};
+use crate::controller::Controller;
 use crate::model::checkpoint::{Checkpoint, CheckpointHeader, FORMAT_VERSION};
 use crate::model::policy::{StepInput, tensor2};
 use crate::model::{ActorCritic, Arch, FrameBatch, ModelConfig, PlanBatch, PolicyCache};
@@ -413,14 +413,9 @@ impl Trainer {
     /// the first success, the task's episode length).
     pub fn validate(&self) -> Result<EvalReport, RolloutError> {
         let v = &self.cfg.validation;
-        let m = &self.cfg.model;
-        let net = self.net.valid();
-        let device = self.device.clone().inner();
-        let make = |_: &TrajectoryEnv| -> Box<dyn Controller> {
-            Box::new(PolicyController::new(net.clone(), m.clone(), &device))
-        };
+        let (net, device) = (self.net.valid(), self.device.clone().inner());
         let opts = EpisodeOptions::default();
-        Ok(rollout::evaluate(&self.cfg.task, &TrajConfig::for_policy(m), v.episodes, v.seed, &opts, &make)?.0)
+        Ok(rollout::evaluate_policy(&self.cfg.task, &net, &self.cfg.model, v.episodes, v.seed, &opts, &device)?.0)
     }
 
     /// The optimiser state, serialised.
@@ -980,7 +975,7 @@ mod tests {
         // The same as evaluating the epoch's checkpoint by hand, as `tr2 eval` does.
         let ck = trainer.checkpoint(serde_json::json!({})).unwrap();
         let make = |_: &TrajectoryEnv| -> Box<dyn Controller> {
-            Box::new(PolicyController::new(ck.net.clone(), cfg.model.clone(), &device))
+            Box::new(crate::controller::PolicyController::new(ck.net.clone(), cfg.model.clone(), &device))
         };
         let traj = TrajConfig::for_policy(&cfg.model);
         let by_hand =
