@@ -16,7 +16,7 @@ use tr2_server::http::{AppState, app};
 use tr2_server::webbuild;
 
 const POLICY: &str = "box-pusher-gpt2-warm/best_return.safetensors";
-const COUCH_POLICY: &str = "couch-gpt2-warm2/best_validation.safetensors";
+const COUCH_POLICY: &str = "couch-gpt2-ft/best_validation.safetensors";
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
