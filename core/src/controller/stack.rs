@@ -31,6 +31,16 @@ const CLEAR: f32 = 0.045;
 /// Fingers must open past this before the hand leaves a placed block.
 const OPEN: f32 = 0.035;
 
+/// Pads closed further than this hold nothing.
+const EMPTY: f32 = 0.01;
+
+/// Whether the block sits between the pads: near the closing axis (x), anywhere along the
+/// pads' faces. A policy's grasp is often off-centre (up to 2 cm along y, 3 cm in z); a test on the
+/// distance to the grasp site would call that block loose and label "open" while it is carried.
+fn in_grip(site: [f32; 3], block: [f32; 3]) -> bool {
+    (site[0] - block[0]).abs() < 0.015 && (site[1] - block[1]).abs() < 0.026 && (site[2] - block[2]).abs() < 0.035
+}
+
 /// A scripted pick-and-place controller for the stacking tasks. It keeps no phase: each step's
 /// action is decided from the observation and the plan alone, so that it can be cloned (a phase
 /// the policy cannot see would make equal-looking states carry different labels).
@@ -66,7 +76,7 @@ impl Controller for StackOracle {
         let safe = (goal[2] + DROP + 0.12).max(plan_top.min(0.5));
         let site = [hand[0], hand[1], hand[2] - DROP];
         let between = dist3(site, block) < 0.015;
-        let held = between && fingers < GRIPPING;
+        let held = in_grip(site, block) && (EMPTY..GRIPPING).contains(&fingers);
         // The pads are moving around the block (closing on it, or opening off it): hold still.
         let settling = between && fingers < OPEN;
 
@@ -123,6 +133,16 @@ impl Controller for StackOracle {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A grasp off-centre along the pads still counts as held; a block beside the pads does not.
+    #[test]
+    fn an_off_centre_grasp_is_still_a_grip() {
+        let site = [0.0, 0.0, 0.1];
+        assert!(in_grip(site, [0.002, -0.019, 0.075]), "low and to one side along the pads");
+        assert!(in_grip(site, [0.0, 0.01, 0.125]), "high in the pads");
+        assert!(!in_grip(site, [0.03, 0.0, 0.1]), "beside a pad, on the closing axis");
+        assert!(!in_grip(site, [0.0, 0.0, 0.05]), "below the pads");
+    }
 
     /// A clone of the oracle drifts a little sideways on every step; the oracle's labels along such
     /// a drift must lead back to the grasp, not up and down for ever.

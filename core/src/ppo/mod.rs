@@ -58,6 +58,10 @@ pub struct PpoConfig {
     /// on the rollout's own states (oracle-guided PPO, not in the paper); 0 turns it off.
     #[serde(default)]
     pub bc_coef: f32,
+    /// The action dimensions the `bc_coef` term covers; empty means all. Guiding only the gripper
+    /// of Block Stacking (`[3]`) leaves the hand's motion to PPO alone.
+    #[serde(default)]
+    pub bc_dims: Vec<usize>,
     /// The reference's fine-tuning update: each pass sums the losses of all its minibatches and
     /// takes one Adam step (`passes` steps an epoch), skipped, and the update stopped, when the
     /// pass's mean approx-KL exceeds `kl_stop · target_kl`.
@@ -81,6 +85,7 @@ impl Default for PpoConfig {
             epochs: 2000,
             critic_warmup: 0,
             bc_coef: 0.0,
+            bc_dims: Vec::new(),
             accumulate_grads: false,
         }
     }
@@ -158,6 +163,9 @@ impl TrainConfig {
         }
         if !p.bc_coef.is_finite() || p.bc_coef < 0.0 {
             return Err(format!("ppo.bc_coef must be a finite number >= 0, got {}", p.bc_coef));
+        }
+        if let Some(d) = p.bc_dims.iter().find(|&&d| d >= self.model.act_dim) {
+            return Err(format!("ppo.bc_dims: action dimension {d} does not exist (act_dim {})", self.model.act_dim));
         }
         let finite =
             [p.clip, p.gamma, p.lambda, p.target_kl, p.kl_stop].iter().all(|v| v.is_finite()) && p.lr.is_finite();
@@ -607,6 +615,13 @@ impl Trainer {
         // Under accumulation each minibatch's losses are scaled so that a pass sums to their mean.
         let scale = if p.accumulate_grads { 1.0 / per_pass as f32 } else { 1.0 };
         let actor_learns = self.epoch >= p.critic_warmup;
+        // A 0/1 row over the action dims for a guided subset, with the subset's size.
+        let bc_mask = (!p.bc_dims.is_empty()).then(|| {
+            let a = m.act_dim;
+            let row: Vec<f32> = (0..a).map(|d| if p.bc_dims.contains(&d) { 1.0 } else { 0.0 }).collect();
+            let n = row.iter().filter(|&&v| v > 0.0).count();
+            (Tensor::<2>::from_data(TensorData::new(row, [1, a]), &self.device), n)
+        });
         'passes: for _ in 0..p.passes {
             // Under accumulation: this pass's sums and gradients, committed at its end.
             let mut pass = LossSums::default();
@@ -643,7 +658,12 @@ impl Trainer {
                     let value = host(loss.clone().inner())[0] as f64;
                     let mut bc_mse = 0.0;
                     if let Some(labels) = &labels {
-                        let mse = (mean - labels.clone()).powi_scalar(2).mean();
+                        let mse = match &bc_mask {
+                            None => (mean - labels.clone()).powi_scalar(2).mean(),
+                            Some((mask, n)) => {
+                                ((mean - labels.clone()).powi_scalar(2) * mask.clone()).sum().div_scalar((b * n) as f32)
+                            }
+                        };
                         bc_mse = host(mse.clone().inner())[0] as f64;
                         loss = loss + mse.mul_scalar(p.bc_coef);
                     }
@@ -904,6 +924,40 @@ mod tests {
         assert!(trainer.collect().unwrap().0.labels.is_empty(), "unguided runs label nothing");
         assert_eq!(trainer.run_epoch().unwrap().bc_mse, 0.0);
         assert!(guided < 0.7 * before, "guided update: mse {before:.3} -> {guided:.3}");
+    }
+
+    /// `bc_dims` guides only the listed action dimensions: the guided one moves to the oracle
+    /// far more than the other, which only the surrogate moves.
+    #[test]
+    fn guidance_can_cover_one_action_dimension() {
+        let device = Device::flex();
+        let ppo = PpoConfig {
+            n_envs: 4,
+            steps_per_epoch: 800,
+            minibatch: 200,
+            lr: 1e-3,
+            bc_coef: 5.0,
+            bc_dims: vec![1],
+            ..Default::default()
+        };
+        let cfg = box_pusher_run(8, ppo);
+        let mut trainer = Trainer::new(cfg.clone(), &device).unwrap();
+        let (probe, plans, _) = trainer.collect().unwrap();
+        let (buf, update_plans, _) = trainer.collect().unwrap();
+        let idx: Vec<usize> = (0..probe.logp.len()).collect();
+        let batch = probe.minibatch(&idx, &plans, &cfg.model, &device);
+        let labels = batch.labels.clone().expect("a guided rollout labels every sample");
+        let per_dim = |t: &Trainer| -> Vec<f32> {
+            let mean = t.net.actor_mean(&batch.plans, &batch.input);
+            host((mean - labels.clone()).powi_scalar(2).mean_dim(0).flatten::<1>(0, 1).inner())
+        };
+        let before = per_dim(&trainer);
+        trainer.update(buf, &update_plans).unwrap();
+        let after = per_dim(&trainer);
+        let fall = |d: usize| (before[d] - after[d]) / before[d];
+        assert!(fall(1) > 0.3 && fall(1) > fall(0) + 0.2, "mse {before:?} -> {after:?}");
+        let bad = TrainConfig { ppo: PpoConfig { bc_dims: vec![2], ..cfg.ppo.clone() }, ..cfg.clone() };
+        assert!(bad.validate().unwrap_err().contains("ppo.bc_dims"));
     }
 
     /// Every float parameter of a module, flattened in visiting order.
