@@ -34,11 +34,15 @@ const OPEN: f32 = 0.035;
 /// Pads closed further than this hold nothing.
 const EMPTY: f32 = 0.01;
 
-/// Whether the block sits between the pads: near the closing axis (x), anywhere along the
-/// pads' faces. A policy's grasp is often off-centre (up to 2 cm along y, 3 cm in z); a test on the
-/// distance to the grasp site would call that block loose and label "open" while it is carried.
+/// Whether the block sits between the pads: near the closing axis (x), anywhere along the pads'
+/// faces (y), and hanging up to 3.5 cm below the grasp site or 2 cm above it. A policy's grasp is
+/// often off-centre (2 cm along y, 3 cm low); a test on the distance to the grasp site would call
+/// that block loose and label "open" while it is carried. A block pushed higher up the pads (onto a
+/// pyramid's neighbour) is let go and grasped again.
 fn in_grip(site: [f32; 3], block: [f32; 3]) -> bool {
-    (site[0] - block[0]).abs() < 0.015 && (site[1] - block[1]).abs() < 0.026 && (site[2] - block[2]).abs() < 0.035
+    (site[0] - block[0]).abs() < 0.015
+        && (site[1] - block[1]).abs() < 0.026
+        && (-0.02..0.035).contains(&(site[2] - block[2]))
 }
 
 /// A scripted pick-and-place controller for the stacking tasks. It keeps no phase: each step's
@@ -139,7 +143,8 @@ mod tests {
     fn an_off_centre_grasp_is_still_a_grip() {
         let site = [0.0, 0.0, 0.1];
         assert!(in_grip(site, [0.002, -0.019, 0.075]), "low and to one side along the pads");
-        assert!(in_grip(site, [0.0, 0.01, 0.125]), "high in the pads");
+        assert!(in_grip(site, [0.0, 0.01, 0.115]), "high in the pads");
+        assert!(!in_grip(site, [0.0, 0.0, 0.13]), "pushed up the pads");
         assert!(!in_grip(site, [0.03, 0.0, 0.1]), "beside a pad, on the closing axis");
         assert!(!in_grip(site, [0.0, 0.0, 0.05]), "below the pads");
     }

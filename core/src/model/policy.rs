@@ -204,11 +204,16 @@ impl ActorCritic {
 
 /// `Σ_a [-½((x-μ)/σ)² - log σ - ½ log 2π]` per row: `[N, A]` → `[N]`.
 pub fn gaussian_log_prob(mean: Tensor<2>, log_std: Tensor<1>, actions: Tensor<2>) -> Tensor<1> {
-    let [n, a] = mean.dims();
+    let n = mean.dims()[0];
+    gaussian_log_prob_dims(mean, log_std, actions).sum_dim(1).reshape([n])
+}
+
+/// The per-dimension terms of [`gaussian_log_prob`]: `[N, A]`.
+pub fn gaussian_log_prob_dims(mean: Tensor<2>, log_std: Tensor<1>, actions: Tensor<2>) -> Tensor<2> {
+    let a = mean.dims()[1];
     let log_std = log_std.reshape([1, a]);
     let z = (actions - mean) / log_std.clone().exp();
-    let per_dim = z.powi_scalar(2).mul_scalar(-0.5) - log_std - 0.5 * (2.0 * std::f32::consts::PI).ln();
-    per_dim.sum_dim(1).reshape([n])
+    z.powi_scalar(2).mul_scalar(-0.5) - log_std - 0.5 * (2.0 * std::f32::consts::PI).ln()
 }
 
 /// Builds a `[rows, cols]` tensor from host values.

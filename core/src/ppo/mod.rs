@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::controller::Controller;
 use crate::model::checkpoint::{Checkpoint, CheckpointHeader, FORMAT_VERSION};
-use crate::model::policy::{StepInput, tensor2};
+use crate::model::policy::{StepInput, gaussian_log_prob_dims, tensor2};
 use crate::model::{ActorCritic, Arch, FrameBatch, ModelConfig, PlanBatch, PolicyCache};
 use crate::rollout::{self, EpisodeOptions, EvalReport, RolloutError, TRAIN_SEED_BASE};
 use crate::task::{self, TaskError};
@@ -62,6 +62,10 @@ pub struct PpoConfig {
     /// of Block Stacking (`[3]`) leaves the hand's motion to PPO alone.
     #[serde(default)]
     pub bc_dims: Vec<usize>,
+    /// The `bc_dims` are taught by the oracle alone: rollouts take their mean action (no noise)
+    /// and the surrogate's log-probabilities leave them out (DAgger on those dims, PPO on the rest).
+    #[serde(default)]
+    pub bc_only: bool,
     /// The reference's fine-tuning update: each pass sums the losses of all its minibatches and
     /// takes one Adam step (`passes` steps an epoch), skipped, and the update stopped, when the
     /// pass's mean approx-KL exceeds `kl_stop · target_kl`.
@@ -86,6 +90,7 @@ impl Default for PpoConfig {
             critic_warmup: 0,
             bc_coef: 0.0,
             bc_dims: Vec::new(),
+            bc_only: false,
             accumulate_grads: false,
         }
     }
@@ -163,6 +168,9 @@ impl TrainConfig {
         }
         if !p.bc_coef.is_finite() || p.bc_coef < 0.0 {
             return Err(format!("ppo.bc_coef must be a finite number >= 0, got {}", p.bc_coef));
+        }
+        if p.bc_only && (p.bc_coef <= 0.0 || p.bc_dims.is_empty() || p.bc_dims.len() >= self.model.act_dim) {
+            return Err("ppo.bc_only needs ppo.bc_coef > 0 and ppo.bc_dims naming some, not all, action dims".into());
         }
         if let Some(d) = p.bc_dims.iter().find(|&&d| d >= self.model.act_dim) {
             return Err(format!("ppo.bc_dims: action dimension {d} does not exist (act_dim {})", self.model.act_dim));
@@ -512,6 +520,7 @@ impl Trainer {
         };
         let std: Vec<f32> = host(net.log_std()).iter().map(|l| l.exp()).collect();
         let log_std = host(net.log_std());
+        let oracle_only: Vec<bool> = (0..m.act_dim).map(|a| p.bc_only && p.bc_dims.contains(&a)).collect();
         let mut stats = EpisodeStats::default();
         let mut ep_return = vec![0.0f64; n];
         for _t in 0..steps {
@@ -527,6 +536,10 @@ impl Trainer {
                 let mut lp = 0.0f32;
                 for a in 0..m.act_dim {
                     let z: f32 = StandardNormal.sample(&mut rng);
+                    if oracle_only[a] {
+                        actions[i * m.act_dim + a] = mean[i * m.act_dim + a];
+                        continue;
+                    }
                     actions[i * m.act_dim + a] = mean[i * m.act_dim + a] + std[a] * z;
                     lp += -0.5 * z * z - log_std[a] - 0.5 * (2.0 * std::f32::consts::PI).ln();
                 }
@@ -622,6 +635,8 @@ impl Trainer {
             let n = row.iter().filter(|&&v| v > 0.0).count();
             (Tensor::<2>::from_data(TensorData::new(row, [1, a]), &self.device), n)
         });
+        // Under `bc_only` the surrogate sees the other dims only (the complement of the BC mask).
+        let pg_mask = bc_mask.as_ref().filter(|_| p.bc_only).map(|(mask, _)| mask.clone().neg().add_scalar(1.0));
         'passes: for _ in 0..p.passes {
             // Under accumulation: this pass's sums and gradients, committed at its end.
             let mut pass = LossSums::default();
@@ -647,7 +662,13 @@ impl Trainer {
                 let net = &self.net;
                 let actor = || -> Result<(f64, f32, f32, f64, GradientsParams), String> {
                     let mean = net.actor_mean(&plan_batch, &input);
-                    let logp = net.log_prob(mean.clone(), actions.clone());
+                    let logp = match &pg_mask {
+                        None => net.log_prob(mean.clone(), actions.clone()),
+                        Some(mask) => (gaussian_log_prob_dims(mean.clone(), net.log_std(), actions.clone())
+                            * mask.clone())
+                        .sum_dim(1)
+                        .reshape([b]),
+                    };
                     let logp_h = host(logp.clone().inner());
                     let kl = math::approx_kl(&logp_h, &logp_old_h);
                     let clipfrac = math::clip_fraction(&logp_h, &logp_old_h, p.clip);
@@ -958,6 +979,41 @@ mod tests {
         assert!(fall(1) > 0.3 && fall(1) > fall(0) + 0.2, "mse {before:?} -> {after:?}");
         let bad = TrainConfig { ppo: PpoConfig { bc_dims: vec![2], ..cfg.ppo.clone() }, ..cfg.clone() };
         assert!(bad.validate().unwrap_err().contains("ppo.bc_dims"));
+    }
+
+    /// Under `bc_only` the guided dim is acted on without noise and only the oracle teaches it: the
+    /// surrogate leaves its log_std alone and moves the other's.
+    #[test]
+    fn oracle_only_dims_are_left_out_of_the_surrogate() {
+        let device = Device::flex();
+        let ppo = PpoConfig {
+            n_envs: 4,
+            steps_per_epoch: 400,
+            minibatch: 200,
+            lr: 1e-2,
+            bc_coef: 1.0,
+            bc_dims: vec![1],
+            bc_only: true,
+            ..Default::default()
+        };
+        let cfg = box_pusher_run(8, ppo);
+        let mut trainer = Trainer::new(cfg.clone(), &device).unwrap();
+        let (buf, plans, _) = trainer.collect().unwrap();
+        let idx: Vec<usize> = (0..buf.logp.len()).collect();
+        let batch = buf.minibatch(&idx, &plans, &cfg.model, &device);
+        let mean = host(trainer.net.actor_mean(&batch.plans, &batch.input).inner().flatten::<1>(0, 1));
+        let acted: Vec<f32> = batch.actions.clone().into_data().iter::<f32>().collect();
+        for (m, a) in mean.chunks(2).zip(acted.chunks(2)) {
+            assert!((m[1] - a[1]).abs() < 1e-4, "the guided dim takes the mean: {m:?} {a:?}");
+        }
+        assert!(mean.chunks(2).zip(acted.chunks(2)).any(|(m, a)| (m[0] - a[0]).abs() > 1e-3), "dim 0 explores");
+        let before = host(trainer.net.log_std().inner());
+        trainer.update(buf, &plans).unwrap();
+        let after = host(trainer.net.log_std().inner());
+        assert_eq!(after[1], before[1]);
+        assert_ne!(after[0], before[0]);
+        let bad = TrainConfig { ppo: PpoConfig { bc_dims: vec![0, 1], ..cfg.ppo.clone() }, ..cfg.clone() };
+        assert!(bad.validate().unwrap_err().contains("ppo.bc_only"));
     }
 
     /// Every float parameter of a module, flattened in visiting order.
