@@ -947,22 +947,20 @@ mod tests {
         assert!(guided < 0.7 * before, "guided update: mse {before:.3} -> {guided:.3}");
     }
 
+    /// A small Box Pusher run of `ppo` guided on action dim 1 only, and its trainer.
+    fn guided_on_dim_one(ppo: PpoConfig) -> (TrainConfig, Trainer) {
+        let cfg = box_pusher_run(8, PpoConfig { n_envs: 4, minibatch: 200, bc_dims: vec![1], ..ppo });
+        let trainer = Trainer::new(cfg.clone(), &Device::flex()).unwrap();
+        (cfg, trainer)
+    }
+
     /// `bc_dims` guides only the listed action dimensions: the guided one moves to the oracle
     /// far more than the other, which only the surrogate moves.
     #[test]
     fn guidance_can_cover_one_action_dimension() {
         let device = Device::flex();
-        let ppo = PpoConfig {
-            n_envs: 4,
-            steps_per_epoch: 800,
-            minibatch: 200,
-            lr: 1e-3,
-            bc_coef: 5.0,
-            bc_dims: vec![1],
-            ..Default::default()
-        };
-        let cfg = box_pusher_run(8, ppo);
-        let mut trainer = Trainer::new(cfg.clone(), &device).unwrap();
+        let (cfg, mut trainer) =
+            guided_on_dim_one(PpoConfig { steps_per_epoch: 800, lr: 1e-3, bc_coef: 5.0, ..Default::default() });
         let (probe, plans, _) = trainer.collect().unwrap();
         let (buf, update_plans, _) = trainer.collect().unwrap();
         let idx: Vec<usize> = (0..probe.logp.len()).collect();
@@ -986,18 +984,8 @@ mod tests {
     #[test]
     fn oracle_only_dims_are_left_out_of_the_surrogate() {
         let device = Device::flex();
-        let ppo = PpoConfig {
-            n_envs: 4,
-            steps_per_epoch: 400,
-            minibatch: 200,
-            lr: 1e-2,
-            bc_coef: 1.0,
-            bc_dims: vec![1],
-            bc_only: true,
-            ..Default::default()
-        };
-        let cfg = box_pusher_run(8, ppo);
-        let mut trainer = Trainer::new(cfg.clone(), &device).unwrap();
+        let ppo = PpoConfig { steps_per_epoch: 400, lr: 1e-2, bc_coef: 1.0, bc_only: true, ..Default::default() };
+        let (cfg, mut trainer) = guided_on_dim_one(ppo);
         let (buf, plans, _) = trainer.collect().unwrap();
         let idx: Vec<usize> = (0..buf.logp.len()).collect();
         let batch = buf.minibatch(&idx, &plans, &cfg.model, &device);
