@@ -13,7 +13,7 @@ use burn::nn::{Embedding, EmbeddingConfig, LayerNorm, LayerNormConfig, Linear, L
 use burn::tensor::activation::{gelu, softmax};
 use burn::tensor::{Device, Int, Tensor, TensorData};
 
-use super::ModelConfig;
+use super::{InputNorm, ModelConfig};
 
 /// Additive attention bias of masked keys: exp underflows to exactly 0 in f32.
 const MASKED: f32 = -1.0e9;
@@ -236,6 +236,16 @@ pub struct TokenEmbed {
     student_enc: Linear,
     timestep: Option<Embedding>,
     ln_embed: LayerNorm,
+    #[module(skip)]
+    norm: Option<InputNorm>,
+}
+
+/// `(x - shift) / scale` over the last axis of `x`.
+fn affine(x: Tensor<3>, shift: &[f32], scale: &[f32]) -> Tensor<3> {
+    let device = x.device();
+    let row =
+        |v: Vec<f32>| Tensor::<1>::from_data(TensorData::new(v, [shift.len()]), &device).reshape([1, 1, shift.len()]);
+    (x - row(shift.to_vec())) * row(scale.iter().map(|s| 1.0 / s).collect())
 }
 
 impl TokenEmbed {
@@ -247,11 +257,16 @@ impl TokenEmbed {
             student_enc: LinearConfig::new(cfg.frame_dim(), e).init(device),
             timestep: cfg.timestep_embeddings.then(|| EmbeddingConfig::new(1024, e).init(device)),
             ln_embed: LayerNormConfig::new(e).with_epsilon(1e-5).init(device),
+            norm: cfg.input_norm.clone(),
         }
     }
 
     /// Plan tokens `[U, L, P]` and their timestep ids `[U, L]` → `[U, L, E]`.
     pub fn plan(&self, values: Tensor<3>, timesteps: Tensor<2, Int>) -> Tensor<3> {
+        let values = match &self.norm {
+            Some(n) => affine(values, &n.plan_shift, &n.plan_scale),
+            None => values,
+        };
         let mut x = self.plan_enc.forward(values);
         if let Some(emb) = &self.timestep {
             x = x + emb.forward(timesteps);
@@ -259,8 +274,42 @@ impl TokenEmbed {
         self.ln_embed.forward(x)
     }
 
+    /// Right-pads plan tokens `[U, L, P]` to `[U, to_len, P]` so that every token past a plan's
+    /// length reads as zeros to the encoder, as the reference's padding does (with an input map,
+    /// those tokens hold its shift).
+    pub fn pad_plans(&self, values: Tensor<3>, lens: &[usize], to_len: usize) -> Tensor<3> {
+        let device = values.device();
+        let [u, l, p] = values.dims();
+        let values = match &self.norm {
+            Some(n) => {
+                let valid: Vec<f32> = (0..u * l).map(|t| f32::from(u8::from(t % l < lens[t / l]))).collect();
+                let valid = Tensor::<1>::from_data(TensorData::new(valid, [u * l]), &device).reshape([u, l, 1]);
+                let shift =
+                    Tensor::<1>::from_data(TensorData::new(n.plan_shift.clone(), [p]), &device).reshape([1, 1, p]);
+                values * valid.clone() + shift * (valid.neg() + 1.0)
+            }
+            None => values,
+        };
+        if to_len <= l {
+            return values;
+        }
+        let pad = match &self.norm {
+            Some(n) => Tensor::<1>::from_data(
+                TensorData::new(n.plan_shift.repeat(u * (to_len - l)), [u * (to_len - l) * p]),
+                &device,
+            )
+            .reshape([u, to_len - l, p]),
+            None => Tensor::zeros([u, to_len - l, p], &device),
+        };
+        Tensor::cat(vec![values, pad], 1)
+    }
+
     /// Frames `[N, k, F]` → `[N, k, E]`.
     pub fn frames(&self, frames: Tensor<3>) -> Tensor<3> {
+        let frames = match &self.norm {
+            Some(n) => affine(frames, &n.frame_shift, &n.frame_scale),
+            None => frames,
+        };
         self.ln_embed.forward(self.student_enc.forward(frames))
     }
 }

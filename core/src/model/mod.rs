@@ -61,6 +61,53 @@ pub struct ModelConfig {
     pub head_hidden: usize,
     /// Initial value of the state-independent log standard deviation.
     pub log_std_init: f32,
+    /// A fixed affine map of the inputs before the token encoders (unset: raw inputs, as in the
+    /// reference). Not in the paper; see [`InputNorm`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub input_norm: Option<InputNorm>,
+}
+
+/// `x' = (x - shift) / scale` per dimension of the plan tokens and of the student frames.
+///
+/// The encoders are a Linear and then a LayerNorm, so only the direction of each input vector
+/// counts. In raw metres a block 1 cm off turns that direction by about 1% next to a unit
+/// quaternion, and a finger opening (0–4 cm) hardly at all; a shift to the workspace's centre and
+/// a scale of a few cm lets a small policy resolve the centimetres a grasp and a release need.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InputNorm {
+    /// Subtracted from each plan-token dimension.
+    pub plan_shift: Vec<f32>,
+    /// Then each plan-token dimension is divided by this.
+    pub plan_scale: Vec<f32>,
+    /// Subtracted from each student-frame dimension.
+    pub frame_shift: Vec<f32>,
+    /// Then each student-frame dimension is divided by this.
+    pub frame_scale: Vec<f32>,
+}
+
+impl InputNorm {
+    /// Checks the lengths against the model's and that every scale is finite and positive.
+    pub fn validate(&self, plan_dim: usize, frame_dim: usize) -> Result<(), String> {
+        let parts = [
+            ("plan_shift", &self.plan_shift, plan_dim),
+            ("plan_scale", &self.plan_scale, plan_dim),
+            ("frame_shift", &self.frame_shift, frame_dim),
+            ("frame_scale", &self.frame_scale, frame_dim),
+        ];
+        for (name, v, want) in parts {
+            if v.len() != want {
+                return Err(format!("model.input_norm.{name} has {} values, the model needs {want}", v.len()));
+            }
+            if v.iter().any(|x| !x.is_finite()) {
+                return Err(format!("model.input_norm.{name} must be finite"));
+            }
+        }
+        if self.plan_scale.iter().chain(&self.frame_scale).any(|&x| x <= 0.0) {
+            return Err("model.input_norm scales must be > 0".into());
+        }
+        Ok(())
+    }
 }
 
 impl ModelConfig {
@@ -81,6 +128,7 @@ impl ModelConfig {
             flat_dim: if model == Arch::Sgc { 8 } else { 6 },
             head_hidden: 128,
             log_std_init: -0.5,
+            input_norm: None,
         }
     }
 
@@ -101,6 +149,7 @@ impl ModelConfig {
             flat_dim: 17,
             head_hidden: 128,
             log_std_init: -0.5,
+            input_norm: None,
         }
     }
 
@@ -133,6 +182,9 @@ impl ModelConfig {
         }
         if !self.log_std_init.is_finite() {
             return Err("model.log_std_init must be finite".into());
+        }
+        if let Some(norm) = &self.input_norm {
+            norm.validate(self.plan_dim, self.frame_dim())?;
         }
         Ok(())
     }

@@ -432,3 +432,61 @@ fn bad_checkpoints_are_refused_with_typed_errors() {
     std::fs::remove_file(&path).ok();
     assert!(matches!(Checkpoint::load(std::path::Path::new("/nonexistent/x"), &d), Err(CheckpointError::Io(_))));
 }
+
+fn box_pusher_norm() -> InputNorm {
+    InputNorm {
+        plan_shift: vec![0.1, -0.2, 0.3, 0.0],
+        plan_scale: vec![0.5, 2.0, 0.05, 1.0],
+        frame_shift: vec![0.0, 0.4, -0.1, 0.2],
+        frame_scale: vec![0.1, 0.1, 3.0, 0.25],
+    }
+}
+
+/// A model with an input map sees exactly what the same weights see on inputs mapped beforehand.
+#[test]
+fn an_input_norm_is_the_affine_map_of_the_inputs() {
+    for arch in [Arch::Gpt2, Arch::Lstm] {
+        let raw_cfg = ModelConfig::box_pusher(arch);
+        let norm = box_pusher_norm();
+        let cfg = ModelConfig { input_norm: Some(norm.clone()), ..raw_cfg.clone() };
+        let d = device();
+        let (with_norm, raw) = (ActorCritic::new(&cfg, 9, &d), ActorCritic::new(&raw_cfg, 9, &d));
+        let s = sample(&cfg, 6, 3);
+        let map = |x: &[f32], shift: &[f32], scale: &[f32]| -> Vec<f32> {
+            x.iter().enumerate().map(|(i, v)| (v - shift[i % shift.len()]) / scale[i % scale.len()]).collect()
+        };
+        let mapped = Sample {
+            plans: s
+                .plans
+                .iter()
+                .map(|p| p.iter().map(|t| map(t, &norm.plan_shift, &norm.plan_scale)).collect())
+                .collect(),
+            frames: map(&s.frames, &norm.frame_shift, &norm.frame_scale),
+            plan_of: s.plan_of.clone(),
+            mask: s.mask.clone(),
+            actions: s.actions.clone(),
+        };
+        let a = with_norm.forward(&with_norm.prefill(&plan_batch(&s, 0, &d)), &input(&s, &cfg, &d), false);
+        let b = raw.forward(&raw.prefill(&plan_batch(&mapped, 0, &d)), &input(&mapped, &raw_cfg, &d), false);
+        let (dm, dv) = (max_diff(&host2(a.mean.clone()), &host2(b.mean)), max_diff(&host(a.value), &host(b.value)));
+        assert!(dm < 1e-5 && dv < 1e-4, "{arch:?}: mean {dm}, value {dv}");
+        // And it is not a no-op.
+        let c = raw.forward(&raw.prefill(&plan_batch(&s, 0, &d)), &input(&s, &raw_cfg, &d), false);
+        assert!(max_diff(&host2(a.mean), &host2(c.mean)) > 1e-4, "{arch:?}");
+    }
+}
+
+#[test]
+fn an_input_norm_travels_in_the_checkpoint_and_bad_ones_are_named() {
+    let cfg = ModelConfig { input_norm: Some(box_pusher_norm()), ..ModelConfig::box_pusher(Arch::Gpt2) };
+    cfg.validate().unwrap();
+    let d = device();
+    let ck = Checkpoint { header: header(&cfg), net: ActorCritic::new(&cfg, 7, &d) };
+    let back = Checkpoint::from_bytes(&ck.to_bytes().unwrap(), &d).unwrap();
+    assert_eq!(back.header.model.input_norm, cfg.input_norm);
+    let short = InputNorm { frame_scale: vec![1.0; 3], ..box_pusher_norm() };
+    let e = ModelConfig { input_norm: Some(short), ..cfg.clone() }.validate().unwrap_err();
+    assert!(e.contains("model.input_norm.frame_scale has 3 values"), "{e}");
+    let zero = InputNorm { plan_scale: vec![1.0, 0.0, 1.0, 1.0], ..box_pusher_norm() };
+    assert!(ModelConfig { input_norm: Some(zero), ..cfg }.validate().unwrap_err().contains("scales must be > 0"));
+}

@@ -36,6 +36,10 @@ pub struct WarmStartConfig {
     pub batch: usize,
     /// Adam learning rate of the cloning steps.
     pub lr: f64,
+    /// If set, each round's rate falls from `lr` to this on a cosine; a rate that ends low fits the
+    /// oracle's thresholds (release within 12 mm) more finely than a constant one. Unset: constant.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub final_lr: Option<f64>,
 }
 
 impl WarmStartConfig {
@@ -47,7 +51,21 @@ impl WarmStartConfig {
         if !self.lr.is_finite() || self.lr <= 0.0 {
             return Err("warm_start.lr must be a finite number > 0".into());
         }
+        if self.final_lr.is_some_and(|f| !f.is_finite() || f <= 0.0 || f > self.lr) {
+            return Err("warm_start.final_lr must be a finite number in (0, warm_start.lr]".into());
+        }
         Ok(())
+    }
+
+    /// The learning rate of cloning step `step` of a round.
+    fn lr_at(&self, step: usize) -> f64 {
+        match self.final_lr {
+            None => self.lr,
+            Some(end) => {
+                let t = step as f64 / self.steps.max(2).saturating_sub(1) as f64;
+                end + 0.5 * (self.lr - end) * (1.0 + (std::f64::consts::PI * t.min(1.0)).cos())
+            }
+        }
     }
 }
 
@@ -227,7 +245,7 @@ impl Trainer {
             }
             let loss = err.powi_scalar(2).mean();
             let grads = GradientsParams::from_grads(loss.backward(), &self.net);
-            self.net = optim.step(ws.lr, self.net.clone(), grads);
+            self.net = optim.step(ws.lr_at(step), self.net.clone(), grads);
         }
         let per_dim: Vec<f32> = sq.iter().map(|s| (s / counted.max(1) as f64) as f32).collect();
         let log_std: Vec<f32> = per_dim.iter().map(|v| (0.5 * v.max(1e-8).ln()).clamp(-3.0, m.log_std_init)).collect();
@@ -266,7 +284,7 @@ mod tests {
 
     #[test]
     fn a_warm_start_fits_the_oracle_and_narrows_the_policy() {
-        let ws = WarmStartConfig { rounds: 2, episodes: 8, steps: 150, batch: 128, lr: 1e-3 };
+        let ws = WarmStartConfig { rounds: 2, episodes: 8, steps: 150, batch: 128, lr: 1e-3, final_lr: None };
         let cfg = TrainConfig {
             task: "box-pusher".into(),
             seed: 4,
@@ -310,9 +328,21 @@ mod tests {
 
     #[test]
     fn bad_warm_start_values_are_named() {
-        let ws = WarmStartConfig { rounds: 0, episodes: 1, steps: 1, batch: 1, lr: 1e-3 };
+        let ws = WarmStartConfig { rounds: 0, episodes: 1, steps: 1, batch: 1, lr: 1e-3, final_lr: None };
         assert!(ws.validate().unwrap_err().contains("warm_start.rounds"));
-        let ws = WarmStartConfig { rounds: 1, episodes: 1, steps: 1, batch: 1, lr: f64::NAN };
+        let ws = WarmStartConfig { rounds: 1, episodes: 1, steps: 1, batch: 1, lr: f64::NAN, final_lr: None };
         assert!(ws.validate().unwrap_err().contains("warm_start.lr"));
+        let ws = WarmStartConfig { rounds: 1, episodes: 1, steps: 1, batch: 1, lr: 1e-3, final_lr: Some(1e-2) };
+        assert!(ws.validate().unwrap_err().contains("warm_start.final_lr"));
+    }
+
+    #[test]
+    fn the_cloning_rate_falls_on_a_cosine_when_asked() {
+        let ws = WarmStartConfig { rounds: 1, episodes: 1, steps: 101, batch: 1, lr: 1e-3, final_lr: Some(1e-5) };
+        assert!((ws.lr_at(0) - 1e-3).abs() < 1e-12);
+        assert!((ws.lr_at(50) - (1e-5 + 0.5 * (1e-3 - 1e-5))).abs() < 1e-9);
+        assert!((ws.lr_at(100) - 1e-5).abs() < 1e-12);
+        let constant = WarmStartConfig { final_lr: None, ..ws };
+        assert_eq!(constant.lr_at(77), 1e-3);
     }
 }
