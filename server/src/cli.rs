@@ -124,6 +124,10 @@ enum Command {
         /// state and no warm start: the paper's fine-tuning stage.
         #[arg(long, conflicts_with = "resume")]
         init_from: Option<PathBuf>,
+        /// With --init-from: run the config's [warm_start] on those weights first (more DAgger
+        /// rounds for a clone; `warm_start.first_round` sets where the takeover schedule resumes).
+        #[arg(long, requires = "init_from")]
+        warm_start: bool,
         /// Stop after this many more epochs.
         #[arg(long)]
         max_epochs: Option<usize>,
@@ -312,7 +316,7 @@ where
                 None => eval(&task, controller, episodes, seed, &episode, json, out),
             }
         }
-        Some(Command::Train { config, run_dir, seed, set, resume, init_from, max_epochs, no_progress }) => {
+        Some(Command::Train { config, run_dir, seed, set, resume, init_from, warm_start, max_epochs, no_progress }) => {
             let args = crate::train::TrainArgs {
                 config,
                 run_dir,
@@ -320,6 +324,7 @@ where
                 overrides: set,
                 resume,
                 init_from,
+                warm_start_after_init: warm_start,
                 max_epochs,
                 progress: !no_progress,
             };

@@ -325,6 +325,7 @@ impl Jobs {
             overrides,
             resume: false,
             init_from: None,
+            warm_start_after_init: false,
             max_epochs: None,
             progress: false,
         };

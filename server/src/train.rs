@@ -114,6 +114,8 @@ pub struct TrainArgs {
     pub resume: bool,
     /// Start a new run from this checkpoint's weights (fresh optimiser, no warm start).
     pub init_from: Option<PathBuf>,
+    /// With `init_from`: run the config's warm start on those weights before the first epoch.
+    pub warm_start_after_init: bool,
     /// Stop after this many more epochs (default: until `ppo.epochs`).
     pub max_epochs: Option<usize>,
     /// Show a progress bar.
@@ -156,10 +158,16 @@ pub fn train(args: &TrainArgs, out: &mut dyn Write, stop: Arc<AtomicBool>, on_ep
         let trainer = match &args.init_from {
             Some(ck) => {
                 let bytes = std::fs::read(ck).with_context(|| format!("reading checkpoint {}", ck.display()))?;
-                let trainer = Trainer::from_checkpoint(cfg, &device, &bytes)
+                let mut trainer = Trainer::from_checkpoint(cfg, &device, &bytes)
                     .map_err(anyhow::Error::msg)
                     .with_context(|| format!("starting from {}", ck.display()))?;
                 writeln!(out, "starting from the weights of {}", ck.display())?;
+                if args.warm_start_after_init {
+                    if trainer.config().warm_start.is_none() {
+                        bail!("--warm-start needs a [warm_start] section in the config");
+                    }
+                    warm_start(&mut trainer, dir, out)?;
+                }
                 trainer
             }
             None => {

@@ -40,6 +40,17 @@ pub struct WarmStartConfig {
     /// oracle's thresholds (release within 12 mm) more finely than a constant one. Unset: constant.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub final_lr: Option<f64>,
+    /// Index of the first round: the oracle takes over with probability `0.5^round`, so a warm
+    /// start that continues a clone (`tr2 train --init-from … --warm-start`) can skip the
+    /// oracle-only rounds.
+    #[serde(default)]
+    pub first_round: usize,
+    /// If > 0, each cloning sample's scene is moved by a random `(dx, dy)`, each uniform in
+    /// `±shift_xy` m: every plan and observation dimension named `*_x` or `*_y`. Only for tasks
+    /// whose oracle and physics do not care where on the plane the scene is (Block Stacking's
+    /// table, not a maze's walls); the label, a function of relative positions, stays.
+    #[serde(default)]
+    pub shift_xy: f32,
 }
 
 impl WarmStartConfig {
@@ -50,6 +61,9 @@ impl WarmStartConfig {
         }
         if !self.lr.is_finite() || self.lr <= 0.0 {
             return Err("warm_start.lr must be a finite number > 0".into());
+        }
+        if !self.shift_xy.is_finite() || self.shift_xy < 0.0 {
+            return Err("warm_start.shift_xy must be a finite number >= 0".into());
         }
         if self.final_lr.is_some_and(|f| !f.is_finite() || f <= 0.0 || f > self.lr) {
             return Err("warm_start.final_lr must be a finite number in (0, warm_start.lr]".into());
@@ -105,7 +119,7 @@ impl Trainer {
         let mut optim: ModuleOptimizer = AdamConfig::new().init();
         let start = web_time::Instant::now();
         let mut reports = Vec::new();
-        for round in 0..ws.rounds {
+        for round in ws.first_round..ws.first_round + ws.rounds {
             let takeover = 0.5f64.powi(round as i32);
             let mut successes = 0usize;
             for first in (0..ws.episodes).step_by(n) {
@@ -113,7 +127,7 @@ impl Trainer {
                 let seeds: Vec<u64> = (first..first + count).map(|e| seed_of(self.cfg.seed, round, e)).collect();
                 successes += self.record(&seeds, takeover, &mut rng, &mut buf, &mut plans)?;
             }
-            let mse = self.fit(&ws, &buf, &plans, &mut optim, &mut rng);
+            let mse = self.fit(&ws, &buf, &plans, &mut optim, &mut rng)?;
             let report = RoundReport {
                 round,
                 samples: buf.plan_id.len(),
@@ -218,11 +232,12 @@ impl Trainer {
         plans: &[Vec<Vec<f32>>],
         optim: &mut ModuleOptimizer,
         rng: &mut crate::Rng,
-    ) -> f64 {
+    ) -> Result<f64, String> {
         let m = self.cfg.model.clone();
         let total = buf.plan_id.len();
         let batch = ws.batch.min(total);
         let mut order = plan_chunked_order(&buf.plan_id, rng);
+        let axes = if ws.shift_xy > 0.0 { Some(ShiftAxes::of_task(&self.cfg.task, &m)?) } else { None };
         let mut cursor = 0;
         let tail = (ws.steps / 10).max(1);
         let mut sq = vec![0.0f64; m.act_dim];
@@ -234,7 +249,13 @@ impl Trainer {
             }
             let idx = &order[cursor..cursor + batch];
             cursor += batch;
-            let mb = buf.minibatch(idx, plans, &m, &self.device);
+            let mb = match &axes {
+                Some(axes) => {
+                    let (sub, sub_plans) = axes.shifted(buf, idx, plans, &m, ws.shift_xy, rng);
+                    sub.minibatch(&(0..idx.len()).collect::<Vec<_>>(), &sub_plans, &m, &self.device)
+                }
+                None => buf.minibatch(idx, plans, &m, &self.device),
+            };
             let err = self.net.actor_mean(&mb.plans, &mb.input) - mb.actions;
             if step + tail >= ws.steps {
                 let e: Vec<f32> = err.clone().inner().into_data().iter::<f32>().collect();
@@ -251,7 +272,78 @@ impl Trainer {
         let log_std: Vec<f32> = per_dim.iter().map(|v| (0.5 * v.max(1e-8).ln()).clamp(-3.0, m.log_std_init)).collect();
         let device = self.device.clone();
         self.net = self.net.clone().with_log_std(Tensor::from_data(TensorData::new(log_std, [m.act_dim]), &device));
-        per_dim.iter().map(|&v| v as f64).sum::<f64>() / m.act_dim as f64
+        Ok(per_dim.iter().map(|&v| v as f64).sum::<f64>() / m.act_dim as f64)
+    }
+}
+
+/// Which input dimensions `warm_start.shift_xy` moves: `(dim, axis)` with axis 0 = x, 1 = y.
+struct ShiftAxes {
+    plan: Vec<(usize, usize)>,
+    frame: Vec<(usize, usize)>,
+}
+
+impl ShiftAxes {
+    /// The `*_x` and `*_y` dimensions of the task's plan and observation layouts.
+    fn of_task(task_id: &str, m: &crate::model::ModelConfig) -> Result<Self, String> {
+        if matches!(m.model, crate::model::Arch::Gc | crate::model::Arch::Sgc) {
+            return Err("warm_start.shift_xy needs a model that reads plan tokens and frames (gpt2, lstm)".into());
+        }
+        let t = task::make(task_id).map_err(|e| e.to_string())?;
+        let axes = |names: &[&str]| -> Vec<(usize, usize)> {
+            let axis = |n: &str| {
+                if n.ends_with("_x") {
+                    Some(0)
+                } else if n.ends_with("_y") {
+                    Some(1)
+                } else {
+                    None
+                }
+            };
+            names.iter().enumerate().filter_map(|(i, n)| axis(n).map(|a| (i, a))).collect()
+        };
+        let (plan, frame) = (axes(&t.info().layout.names), axes(&t.spec().observation_names));
+        if plan.iter().any(|&(i, _)| i >= m.plan_dim) || frame.iter().any(|&(i, _)| i >= m.frame_dim()) {
+            return Err(format!("{task_id}'s layouts do not fit the model's input sizes"));
+        }
+        Ok(Self { plan, frame })
+    }
+
+    /// The samples `idx`, in order, each plan copy and its samples' frames moved by one random
+    /// shift (a plan that appears in two chunks of the batch gets two shifts, as two copies).
+    fn shifted(
+        &self,
+        buf: &Buffer,
+        idx: &[usize],
+        plans: &[Vec<Vec<f32>>],
+        m: &crate::model::ModelConfig,
+        max: f32,
+        rng: &mut crate::Rng,
+    ) -> (Buffer, Vec<Vec<Vec<f32>>>) {
+        let (fd, k) = (m.frame_dim(), m.k);
+        let mut out = Buffer::default();
+        let mut out_plans: Vec<Vec<Vec<f32>>> = Vec::new();
+        for chunk in idx.chunk_by(|a, b| buf.plan_id[*a] == buf.plan_id[*b]) {
+            let d = [rng.random_range(-max..=max), rng.random_range(-max..=max)];
+            let mut plan = plans[buf.plan_id[chunk[0]]].clone();
+            for token in &mut plan {
+                self.plan.iter().for_each(|&(i, a)| token[i] += d[a]);
+            }
+            out_plans.push(plan);
+            for &s in chunk {
+                let mut frames = buf.frames[s * k * fd..(s + 1) * k * fd].to_vec();
+                for (f, mask) in frames.chunks_mut(fd).zip(&buf.mask[s * k..(s + 1) * k]) {
+                    // Masked frames are padding the model never reads; leave them as they are.
+                    if *mask {
+                        self.frame.iter().for_each(|&(i, a)| f[i] += d[a]);
+                    }
+                }
+                out.frames.extend(frames);
+                out.mask.extend_from_slice(&buf.mask[s * k..(s + 1) * k]);
+                out.actions.extend_from_slice(&buf.actions[s * m.act_dim..(s + 1) * m.act_dim]);
+                out.plan_id.push(out_plans.len() - 1);
+            }
+        }
+        (out, out_plans)
     }
 }
 
@@ -284,7 +376,16 @@ mod tests {
 
     #[test]
     fn a_warm_start_fits_the_oracle_and_narrows_the_policy() {
-        let ws = WarmStartConfig { rounds: 2, episodes: 8, steps: 150, batch: 128, lr: 1e-3, final_lr: None };
+        let ws = WarmStartConfig {
+            rounds: 2,
+            episodes: 8,
+            steps: 150,
+            batch: 128,
+            lr: 1e-3,
+            final_lr: None,
+            first_round: 0,
+            shift_xy: 0.0,
+        };
         let cfg = TrainConfig {
             task: "box-pusher".into(),
             seed: 4,
@@ -304,6 +405,44 @@ mod tests {
         // a fitted one is not, and its log_std follows the residual below the initial -0.5.
         assert!(reports[1].mse < 0.3, "{:?}", reports[1]);
         assert!(reports[1].log_std.iter().all(|&l| (-3.0..-0.5).contains(&l)), "{:?}", reports[1]);
+    }
+
+    #[test]
+    fn a_scene_shift_moves_the_plane_positions_of_plan_and_frames_together() {
+        let stack = ModelConfig { plan_dim: 6, obs_dim: 17, act_dim: 4, k: 5, ..ModelConfig::box_pusher(Arch::Gpt2) };
+        let axes = ShiftAxes::of_task("stack-train", &stack).unwrap();
+        assert_eq!(axes.plan, vec![(0, 0), (1, 1), (3, 0), (4, 1)], "hand and block x, y; no heights");
+        assert_eq!(axes.frame, vec![(0, 0), (1, 1), (10, 0), (11, 1)], "no velocities, openings or angles");
+        let gc = ModelConfig::box_pusher(Arch::Gc);
+        assert!(ShiftAxes::of_task("box-pusher", &gc).is_err_and(|e| e.contains("shift_xy")));
+
+        // Box Pusher: every dim is a plane position; k = 2 frames of 4, two plans.
+        let m = ModelConfig::box_pusher(Arch::Gpt2);
+        let axes = ShiftAxes::of_task("box-pusher", &m).unwrap();
+        let plans = vec![vec![vec![0.0; 4]; 3], vec![vec![1.0; 4]; 2]];
+        let buf = Buffer {
+            frames: (0..3 * 8).map(|v| v as f32).collect(),
+            mask: vec![false, true, true, true, true, true],
+            actions: vec![0.5, -0.5, 0.25, -0.25, 1.0, -1.0],
+            plan_id: vec![0, 0, 1],
+            ..Buffer::default()
+        };
+        let (out, out_plans) = axes.shifted(&buf, &[1, 0, 2], &plans, &m, 0.1, &mut crate::rng(3));
+        assert_eq!(out_plans.len(), 2, "one copy per run of a plan");
+        assert_eq!(out.plan_id, vec![0, 0, 1]);
+        assert_eq!(out.actions, [&buf.actions[2..4], &buf.actions[..2], &buf.actions[4..]].concat(), "labels stay");
+        assert_eq!(out.mask, [&buf.mask[2..4], &buf.mask[..2], &buf.mask[4..]].concat());
+        let d = [out_plans[0][0][0], out_plans[0][0][1]];
+        assert!(d.iter().all(|v| v.abs() <= 0.1 && *v != 0.0), "{d:?}");
+        assert!(out_plans[0].iter().all(|t| t == &vec![d[0], d[1], d[0], d[1]]));
+        // Sample 1 (first out): both frames valid and moved by the plan's shift.
+        let moved: Vec<f32> = (8..16).map(|v| v as f32 + d[v % 2]).collect();
+        assert!(out.frames[..8].iter().zip(&moved).all(|(a, b)| (a - b).abs() < 1e-6));
+        // Sample 0: its first frame is padding and stays; its second moves.
+        assert_eq!(&out.frames[8..12], &buf.frames[..4]);
+        assert!((out.frames[12] - (4.0 + d[0])).abs() < 1e-6 && (out.frames[13] - (5.0 + d[1])).abs() < 1e-6);
+        let e = out_plans[1][0][0] - 1.0;
+        assert!((out.frames[16] - (16.0 + e)).abs() < 1e-6 && e != d[0], "the other plan has its own shift");
     }
 
     #[test]
@@ -328,17 +467,53 @@ mod tests {
 
     #[test]
     fn bad_warm_start_values_are_named() {
-        let ws = WarmStartConfig { rounds: 0, episodes: 1, steps: 1, batch: 1, lr: 1e-3, final_lr: None };
+        let ws = WarmStartConfig {
+            rounds: 0,
+            episodes: 1,
+            steps: 1,
+            batch: 1,
+            lr: 1e-3,
+            final_lr: None,
+            first_round: 0,
+            shift_xy: 0.0,
+        };
         assert!(ws.validate().unwrap_err().contains("warm_start.rounds"));
-        let ws = WarmStartConfig { rounds: 1, episodes: 1, steps: 1, batch: 1, lr: f64::NAN, final_lr: None };
+        let ws = WarmStartConfig {
+            rounds: 1,
+            episodes: 1,
+            steps: 1,
+            batch: 1,
+            lr: f64::NAN,
+            final_lr: None,
+            first_round: 0,
+            shift_xy: 0.0,
+        };
         assert!(ws.validate().unwrap_err().contains("warm_start.lr"));
-        let ws = WarmStartConfig { rounds: 1, episodes: 1, steps: 1, batch: 1, lr: 1e-3, final_lr: Some(1e-2) };
+        let ws = WarmStartConfig {
+            rounds: 1,
+            episodes: 1,
+            steps: 1,
+            batch: 1,
+            lr: 1e-3,
+            final_lr: Some(1e-2),
+            first_round: 0,
+            shift_xy: 0.0,
+        };
         assert!(ws.validate().unwrap_err().contains("warm_start.final_lr"));
     }
 
     #[test]
     fn the_cloning_rate_falls_on_a_cosine_when_asked() {
-        let ws = WarmStartConfig { rounds: 1, episodes: 1, steps: 101, batch: 1, lr: 1e-3, final_lr: Some(1e-5) };
+        let ws = WarmStartConfig {
+            rounds: 1,
+            episodes: 1,
+            steps: 101,
+            batch: 1,
+            lr: 1e-3,
+            final_lr: Some(1e-5),
+            first_round: 0,
+            shift_xy: 0.0,
+        };
         assert!((ws.lr_at(0) - 1e-3).abs() < 1e-12);
         assert!((ws.lr_at(50) - (1e-5 + 0.5 * (1e-3 - 1e-5))).abs() < 1e-9);
         assert!((ws.lr_at(100) - 1e-5).abs() < 1e-12);
