@@ -500,6 +500,8 @@ mod tests {
             shift_xy: 0.0,
         };
         assert!(ws.validate().unwrap_err().contains("warm_start.final_lr"));
+        let ws = WarmStartConfig { final_lr: None, shift_xy: -0.1, ..ws };
+        assert!(ws.validate().unwrap_err().contains("warm_start.shift_xy"));
     }
 
     #[test]
