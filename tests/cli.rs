@@ -232,7 +232,35 @@ fn a_warm_started_run_logs_its_rounds_then_trains() {
     // A resumed run goes on from its checkpoint and does not clone again.
     let out = tr2(&["train", "--run-dir", run_s, "--resume", "--no-progress", "--max-epochs", "1"]).unwrap();
     assert!(out.contains("done after epoch 2") && !out.contains("warm start"), "{out}");
+    // More DAgger rounds on a clone's weights: a new run, numbered on from `first_round`.
+    let latest = dir.join("latest.safetensors");
+    let more = std::env::temp_dir().join(format!("tr2-warm-more-{}", std::process::id()));
+    std::fs::remove_dir_all(&more).ok();
+    let more_s = more.to_str().unwrap();
+    let mut again = args.clone();
+    again[4] = more_s;
+    again.extend(["--init-from", latest.to_str().unwrap(), "--warm-start", "--set", "warm_start.first_round=3"]);
+    let out = tr2(&again).unwrap();
+    assert!(out.contains("starting from the weights of") && out.contains("warm start round 4:"), "{out}");
+    assert!(!out.contains("warm start round 0:"), "{out}");
+    // A config without a [warm_start] section has nothing to continue; nothing is written.
+    let plain = concat!(env!("CARGO_MANIFEST_DIR"), "/../server/configs/box-pusher-gpt2.toml");
+    let none = more.join("none");
+    let err = tr2(&[
+        "train",
+        "--config",
+        plain,
+        "--run-dir",
+        none.to_str().unwrap(),
+        "--init-from",
+        latest.to_str().unwrap(),
+        "--warm-start",
+    ])
+    .unwrap_err();
+    assert!(err.contains("--warm-start needs a [warm_start] section"), "{err}");
+    assert!(!none.exists());
     std::fs::remove_dir_all(&dir).ok();
+    std::fs::remove_dir_all(&more).ok();
 }
 
 #[test]

@@ -151,6 +151,9 @@ pub fn train(args: &TrainArgs, out: &mut dyn Write, stop: Arc<AtomicBool>, on_ep
         if dir.join("progress.json").exists() {
             bail!("{} already holds a run; use --resume or another --run-dir", dir.display());
         }
+        if args.warm_start_after_init && cfg.warm_start.is_none() {
+            bail!("--warm-start needs a [warm_start] section in the config");
+        }
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         write_atomic(&dir.join("config.toml"), toml::to_string_pretty(&cfg)?.as_bytes())?;
         std::fs::write(dir.join("metrics.csv"), format!("{CSV_HEADER}\n"))?;
@@ -163,9 +166,6 @@ pub fn train(args: &TrainArgs, out: &mut dyn Write, stop: Arc<AtomicBool>, on_ep
                     .with_context(|| format!("starting from {}", ck.display()))?;
                 writeln!(out, "starting from the weights of {}", ck.display())?;
                 if args.warm_start_after_init {
-                    if trainer.config().warm_start.is_none() {
-                        bail!("--warm-start needs a [warm_start] section in the config");
-                    }
                     warm_start(&mut trainer, dir, out)?;
                 }
                 trainer
