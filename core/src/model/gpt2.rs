@@ -261,10 +261,18 @@ impl TokenEmbed {
         }
     }
 
-    /// Plan tokens `[U, L, P]` and their timestep ids `[U, L]` → `[U, L, E]`.
-    pub fn plan(&self, values: Tensor<3>, timesteps: Tensor<2, Int>) -> Tensor<3> {
+    /// Plan tokens `[U, L, P]`, zero past each plan's length `lens[u]`, and their timestep ids
+    /// `[U, L]` → `[U, L, E]`. Past its length a plan still reads as zeros after an input map, as
+    /// the reference's padding does (the LSTM runs over its padding).
+    pub fn plan(&self, values: Tensor<3>, timesteps: Tensor<2, Int>, lens: &[usize]) -> Tensor<3> {
         let values = match &self.norm {
-            Some(n) => affine(values, &n.plan_shift, &n.plan_scale),
+            Some(n) => {
+                let [u, l, _] = values.dims();
+                let valid: Vec<f32> = (0..u * l).map(|t| f32::from(u8::from(t % l < lens[t / l]))).collect();
+                let valid =
+                    Tensor::<1>::from_data(TensorData::new(valid, [u * l]), &values.device()).reshape([u, l, 1]);
+                affine(values, &n.plan_shift, &n.plan_scale) * valid
+            }
             None => values,
         };
         let mut x = self.plan_enc.forward(values);
@@ -272,36 +280,6 @@ impl TokenEmbed {
             x = x + emb.forward(timesteps);
         }
         self.ln_embed.forward(x)
-    }
-
-    /// Right-pads plan tokens `[U, L, P]` to `[U, to_len, P]` so that every token past a plan's
-    /// length reads as zeros to the encoder, as the reference's padding does (with an input map,
-    /// those tokens hold its shift).
-    pub fn pad_plans(&self, values: Tensor<3>, lens: &[usize], to_len: usize) -> Tensor<3> {
-        let device = values.device();
-        let [u, l, p] = values.dims();
-        let values = match &self.norm {
-            Some(n) => {
-                let valid: Vec<f32> = (0..u * l).map(|t| f32::from(u8::from(t % l < lens[t / l]))).collect();
-                let valid = Tensor::<1>::from_data(TensorData::new(valid, [u * l]), &device).reshape([u, l, 1]);
-                let shift =
-                    Tensor::<1>::from_data(TensorData::new(n.plan_shift.clone(), [p]), &device).reshape([1, 1, p]);
-                values * valid.clone() + shift * (valid.neg() + 1.0)
-            }
-            None => values,
-        };
-        if to_len <= l {
-            return values;
-        }
-        let pad = match &self.norm {
-            Some(n) => Tensor::<1>::from_data(
-                TensorData::new(n.plan_shift.repeat(u * (to_len - l)), [u * (to_len - l) * p]),
-                &device,
-            )
-            .reshape([u, to_len - l, p]),
-            None => Tensor::zeros([u, to_len - l, p], &device),
-        };
-        Tensor::cat(vec![values, pad], 1)
     }
 
     /// Frames `[N, k, F]` → `[N, k, E]`.
@@ -353,7 +331,7 @@ impl Gpt2 {
             }
         }
         let bias: Tensor<4> = Tensor::from_data(TensorData::new(bias, [u, 1, l, l]), &device);
-        let mut x = self.embed.plan(plans.values.clone(), plans.timesteps.clone());
+        let mut x = self.embed.plan(plans.values.clone(), plans.timesteps.clone(), &plans.lens);
         let mut layers = Vec::with_capacity(self.blocks.len());
         for (i, block) in self.blocks.iter().enumerate() {
             let [q, k, v] = block.qkv(x.clone());
@@ -443,7 +421,7 @@ impl Gpt2 {
         let bias: Tensor<4> = Tensor::from_data(TensorData::new(bias, [n, 1, t, t]), &device);
         let idx: Vec<i64> = frames.plan_of.iter().map(|&p| p as i64).collect();
         let idx: Tensor<1, Int> = Tensor::from_data(TensorData::new(idx, [n]), &device);
-        let plan_tokens = self.embed.plan(plans.values.clone(), plans.timesteps.clone()).select(0, idx);
+        let plan_tokens = self.embed.plan(plans.values.clone(), plans.timesteps.clone(), &plans.lens).select(0, idx);
         let mut x = Tensor::cat(vec![plan_tokens, self.embed.frames(frames.frames.clone())], 1);
         let mut maps = attention.then(Vec::new);
         for block in &self.blocks {

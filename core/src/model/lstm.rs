@@ -38,15 +38,15 @@ impl LstmBody {
     /// Runs the plans `[U, L, P]` (zero-padded to `max_len`) through every layer; keeps the final states.
     pub fn prefill(&self, plans: &PlanBatch) -> LstmCache {
         let device = plans.values.device();
-        let [u, l, _] = plans.values.dims();
+        let [u, l, p] = plans.values.dims();
         let (mut values, mut ts) = (plans.values.clone(), plans.timesteps.clone());
-        values = self.embed.pad_plans(values, &plans.lens, self.max_len);
         if l < self.max_len {
             let pad = self.max_len - l;
+            values = Tensor::cat(vec![values, Tensor::zeros([u, pad, p], &device)], 1);
             let zeros: Tensor<2, Int> = Tensor::from_data(TensorData::new(vec![0i64; u * pad], [u, pad]), &device);
             ts = Tensor::cat(vec![ts, zeros], 1);
         }
-        let mut x = self.embed.plan(values, ts);
+        let mut x = self.embed.plan(values, ts, &plans.lens);
         let mut states = Vec::with_capacity(self.lstm.len());
         for layer in &self.lstm {
             let (out, state) = layer.forward(x, None);

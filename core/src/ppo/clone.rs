@@ -76,7 +76,7 @@ impl WarmStartConfig {
         match self.final_lr {
             None => self.lr,
             Some(end) => {
-                let t = step as f64 / self.steps.max(2).saturating_sub(1) as f64;
+                let t = step as f64 / (self.steps.max(2) - 1) as f64;
                 end + 0.5 * (self.lr - end) * (1.0 + (std::f64::consts::PI * t.min(1.0)).cos())
             }
         }
@@ -285,9 +285,6 @@ struct ShiftAxes {
 impl ShiftAxes {
     /// The `*_x` and `*_y` dimensions of the task's plan and observation layouts.
     fn of_task(task_id: &str, m: &crate::model::ModelConfig) -> Result<Self, String> {
-        if matches!(m.model, crate::model::Arch::Gc | crate::model::Arch::Sgc) {
-            return Err("warm_start.shift_xy needs a model that reads plan tokens and frames (gpt2, lstm)".into());
-        }
         let t = task::make(task_id).map_err(|e| e.to_string())?;
         let axes = |names: &[&str]| -> Vec<(usize, usize)> {
             let axis = |n: &str| {
@@ -413,8 +410,27 @@ mod tests {
         let axes = ShiftAxes::of_task("stack-train", &stack).unwrap();
         assert_eq!(axes.plan, vec![(0, 0), (1, 1), (3, 0), (4, 1)], "hand and block x, y; no heights");
         assert_eq!(axes.frame, vec![(0, 0), (1, 1), (10, 0), (11, 1)], "no velocities, openings or angles");
-        let gc = ModelConfig::box_pusher(Arch::Gc);
-        assert!(ShiftAxes::of_task("box-pusher", &gc).is_err_and(|e| e.contains("shift_xy")));
+        let ws = WarmStartConfig {
+            rounds: 1,
+            episodes: 1,
+            steps: 1,
+            batch: 1,
+            lr: 1e-3,
+            final_lr: None,
+            first_round: 0,
+            shift_xy: 0.1,
+        };
+        let gc = TrainConfig {
+            task: "box-pusher".into(),
+            seed: 1,
+            model: ModelConfig::box_pusher(Arch::Gc),
+            ppo: PpoConfig::default(),
+            warm_start: Some(WarmStartConfig { shift_xy: 0.0, ..ws.clone() }),
+            validation: Default::default(),
+        };
+        gc.validate().unwrap();
+        let shifted = TrainConfig { warm_start: Some(ws), ..gc };
+        assert!(shifted.validate().is_err_and(|e| e.contains("shift_xy")));
 
         // Box Pusher: every dim is a plane position; k = 2 frames of 4, two plans.
         let m = ModelConfig::box_pusher(Arch::Gpt2);

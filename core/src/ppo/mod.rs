@@ -145,6 +145,10 @@ impl TrainConfig {
         self.model.validate()?;
         if let Some(ws) = &self.warm_start {
             ws.validate()?;
+            if ws.shift_xy > 0.0 && matches!(self.model.model, Arch::Gc | Arch::Sgc) {
+                // Their flat input is not a plan and frames; there is nothing named to move.
+                return Err("warm_start.shift_xy needs a model that reads plan tokens and frames (gpt2, lstm)".into());
+            }
         }
         let v = &self.validation;
         if v.every > 0 && (v.episodes == 0 || v.seed.saturating_add(v.episodes as u64) > TRAIN_SEED_BASE) {
