@@ -371,18 +371,23 @@ mod tests {
     use crate::ppo::{PpoConfig, TrainConfig};
     use burn::tensor::Device;
 
-    #[test]
-    fn a_warm_start_fits_the_oracle_and_narrows_the_policy() {
-        let ws = WarmStartConfig {
-            rounds: 2,
-            episodes: 8,
-            steps: 150,
-            batch: 128,
+    /// One round of one episode and one step of one sample: only the values a test changes matter.
+    fn tiny() -> WarmStartConfig {
+        WarmStartConfig {
+            rounds: 1,
+            episodes: 1,
+            steps: 1,
+            batch: 1,
             lr: 1e-3,
             final_lr: None,
             first_round: 0,
             shift_xy: 0.0,
-        };
+        }
+    }
+
+    #[test]
+    fn a_warm_start_fits_the_oracle_and_narrows_the_policy() {
+        let ws = WarmStartConfig { rounds: 2, episodes: 8, steps: 150, batch: 128, ..tiny() };
         let cfg = TrainConfig {
             task: "box-pusher".into(),
             seed: 4,
@@ -410,16 +415,7 @@ mod tests {
         let axes = ShiftAxes::of_task("stack-train", &stack).unwrap();
         assert_eq!(axes.plan, vec![(0, 0), (1, 1), (3, 0), (4, 1)], "hand and block x, y; no heights");
         assert_eq!(axes.frame, vec![(0, 0), (1, 1), (10, 0), (11, 1)], "no velocities, openings or angles");
-        let ws = WarmStartConfig {
-            rounds: 1,
-            episodes: 1,
-            steps: 1,
-            batch: 1,
-            lr: 1e-3,
-            final_lr: None,
-            first_round: 0,
-            shift_xy: 0.1,
-        };
+        let ws = WarmStartConfig { shift_xy: 0.1, ..tiny() };
         let gc = TrainConfig {
             task: "box-pusher".into(),
             seed: 1,
@@ -483,38 +479,11 @@ mod tests {
 
     #[test]
     fn bad_warm_start_values_are_named() {
-        let ws = WarmStartConfig {
-            rounds: 0,
-            episodes: 1,
-            steps: 1,
-            batch: 1,
-            lr: 1e-3,
-            final_lr: None,
-            first_round: 0,
-            shift_xy: 0.0,
-        };
+        let ws = WarmStartConfig { rounds: 0, ..tiny() };
         assert!(ws.validate().unwrap_err().contains("warm_start.rounds"));
-        let ws = WarmStartConfig {
-            rounds: 1,
-            episodes: 1,
-            steps: 1,
-            batch: 1,
-            lr: f64::NAN,
-            final_lr: None,
-            first_round: 0,
-            shift_xy: 0.0,
-        };
+        let ws = WarmStartConfig { lr: f64::NAN, ..tiny() };
         assert!(ws.validate().unwrap_err().contains("warm_start.lr"));
-        let ws = WarmStartConfig {
-            rounds: 1,
-            episodes: 1,
-            steps: 1,
-            batch: 1,
-            lr: 1e-3,
-            final_lr: Some(1e-2),
-            first_round: 0,
-            shift_xy: 0.0,
-        };
+        let ws = WarmStartConfig { final_lr: Some(1e-2), ..tiny() };
         assert!(ws.validate().unwrap_err().contains("warm_start.final_lr"));
         let ws = WarmStartConfig { final_lr: None, shift_xy: -0.1, ..ws };
         assert!(ws.validate().unwrap_err().contains("warm_start.shift_xy"));
@@ -522,16 +491,7 @@ mod tests {
 
     #[test]
     fn the_cloning_rate_falls_on_a_cosine_when_asked() {
-        let ws = WarmStartConfig {
-            rounds: 1,
-            episodes: 1,
-            steps: 101,
-            batch: 1,
-            lr: 1e-3,
-            final_lr: Some(1e-5),
-            first_round: 0,
-            shift_xy: 0.0,
-        };
+        let ws = WarmStartConfig { steps: 101, final_lr: Some(1e-5), ..tiny() };
         assert!((ws.lr_at(0) - 1e-3).abs() < 1e-12);
         assert!((ws.lr_at(50) - (1e-5 + 0.5 * (1e-3 - 1e-5))).abs() < 1e-9);
         assert!((ws.lr_at(100) - 1e-5).abs() < 1e-12);
