@@ -101,6 +101,9 @@ fn unknown_tasks_and_bad_numbers_are_clear_errors() {
     assert!(err.contains("unknown task `nope`"), "{err}");
     let err = tr2(&["eval", "--task", "box-pusher", "--episodes", "0"]).unwrap_err();
     assert!(err.contains("at least 1"), "{err}");
+    // main prefixes every error with "error: "; clap's own prefix must not double it.
+    let err = tr2(&["eval"]).unwrap_err();
+    assert!(err.starts_with("the following required arguments"), "{err}");
 }
 
 #[test]

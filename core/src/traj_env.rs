@@ -21,18 +21,67 @@ pub struct TrajConfig {
     pub prev_action: bool,
     /// End the episode (terminated) at the first success; evaluation does, training does not.
     pub early_success: bool,
+    /// Hand the policy every table-plane position (`*_x`, `*_y` of the plan and the frames)
+    /// relative to the plan's goal, its last state's object position (not in the paper).
+    ///
+    /// A free hand's physics does not change with where on the table it works, so this makes a
+    /// policy read a tower 15 cm beyond the training ring as one at a training spot. Matching, the
+    /// reward and [`TrajectoryEnv::plan`] stay in world coordinates.
+    #[serde(default)]
+    pub goal_frame: bool,
 }
 
 impl Default for TrajConfig {
     fn default() -> Self {
-        Self { k: 2, prev_action: false, early_success: false }
+        Self { k: 2, prev_action: false, early_success: false, goal_frame: false }
     }
 }
 
 impl TrajConfig {
     /// The frames a policy of `model` reads, with episodes stopping at the first success (evaluation).
     pub fn for_policy(model: &ModelConfig) -> Self {
-        Self { k: model.k, prev_action: model.prev_action, early_success: true }
+        Self { k: model.k, prev_action: model.prev_action, early_success: true, goal_frame: model.goal_frame }
+    }
+}
+
+/// The table-plane position dimensions of a task's layouts: `(dim, axis)`, axis 0 = x, 1 = y.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PlaneAxes {
+    /// The `*_x` and `*_y` dimensions of a high-level state.
+    pub plan: Vec<(usize, usize)>,
+    /// The `*_x` and `*_y` dimensions of a low-level observation.
+    pub obs: Vec<(usize, usize)>,
+    /// The plan dimensions of the goal's x and y: the world part's first, else the agent's.
+    pub goal: Option<[usize; 2]>,
+}
+
+impl PlaneAxes {
+    /// Found by name in the task's plan layout and observation names.
+    pub fn of(task: &dyn TaskEnv) -> Self {
+        let axes = |names: &[&str]| -> Vec<(usize, usize)> {
+            let axis = |n: &str| match () {
+                _ if n.ends_with("_x") => Some(0),
+                _ if n.ends_with("_y") => Some(1),
+                _ => None,
+            };
+            names.iter().enumerate().filter_map(|(i, n)| axis(n).map(|a| (i, a))).collect()
+        };
+        let layout = &task.info().layout;
+        let plan = axes(&layout.names);
+        let first = |axis: usize, world: bool| {
+            plan.iter().find(|&&(i, a)| a == axis && (i >= layout.agent_dims) == world).map(|&(i, _)| i)
+        };
+        let pick = |world| Some([first(0, world)?, first(1, world)?]);
+        let goal = pick(true).or_else(|| pick(false));
+        Self { plan, obs: axes(&task.spec().observation_names), goal }
+    }
+
+    /// The goal's table-plane position in `plan`'s last state (the origin if there is none).
+    pub fn goal_of(&self, plan: &[Vec<f32>]) -> [f32; 2] {
+        match (self.goal, plan.last()) {
+            (Some([x, y]), Some(last)) => [last[x], last[y]],
+            _ => [0.0, 0.0],
+        }
     }
 }
 
@@ -69,6 +118,9 @@ pub struct TrajectoryEnv {
     valid: usize,
     obs: Vec<f32>,
     over: bool,
+    axes: PlaneAxes,
+    /// The plan tokens as the policy reads them (moved into the goal frame if it is on).
+    policy_tokens: Vec<Vec<f32>>,
 }
 
 impl TrajectoryEnv {
@@ -80,6 +132,7 @@ impl TrajectoryEnv {
             ProcessedPlan { full: vec![task.high_level_state()], tokens: vec![task.high_level_state()], epsilon: 1.0 };
         let frame_dim = task.spec().observation.dim() + if cfg.prev_action { task.spec().action.dim() } else { 0 };
         let k = cfg.k.max(1);
+        let axes = PlaneAxes::of(task.as_ref());
         Self {
             task,
             cfg: TrajConfig { k, ..cfg },
@@ -95,6 +148,8 @@ impl TrajectoryEnv {
             valid: 0,
             obs: Vec::new(),
             over: true,
+            axes,
+            policy_tokens: Vec::new(),
         }
     }
 
@@ -128,9 +183,14 @@ impl TrajectoryEnv {
         &self.cfg
     }
 
-    /// The current plan.
+    /// The current plan, in world coordinates.
     pub fn plan(&self) -> &ProcessedPlan {
         &self.plan
+    }
+
+    /// The plan tokens a policy reads: [`Self::plan`]'s, moved into the goal frame if it is on.
+    pub fn policy_tokens(&self) -> &[Vec<f32>] {
+        &self.policy_tokens
     }
 
     /// The matcher's state.
@@ -207,6 +267,13 @@ impl TrajectoryEnv {
     fn install_plan(&mut self, raw: &[Vec<f32>], counts: bool) -> Result<(), PlanError> {
         let info = self.task.info();
         self.plan = ProcessedPlan::new(raw, &info.layout, &self.plan_cfg)?;
+        self.policy_tokens = self.plan.tokens.clone();
+        if self.cfg.goal_frame {
+            let g = self.axes.goal_of(&self.plan.full);
+            for token in &mut self.policy_tokens {
+                self.axes.plan.iter().for_each(|&(i, a)| token[i] -= g[a]);
+            }
+        }
         self.plan_version += 1;
         self.plans_made += usize::from(counts);
         self.planned_part = self.task.part();
@@ -234,9 +301,18 @@ impl TrajectoryEnv {
 
     fn observe(&self) -> TrajObs {
         let k = self.cfg.k;
+        let mut frames = self.frames.clone();
+        if self.cfg.goal_frame {
+            let g = self.axes.goal_of(&self.plan.full);
+            let fd = self.frame_dim();
+            // Masked frames are padding the model never reads; they stay as they are.
+            for f in frames.chunks_mut(fd).skip(k - self.valid) {
+                self.axes.obs.iter().for_each(|&(i, a)| f[i] -= g[a]);
+            }
+        }
         TrajObs {
             obs: self.obs.clone(),
-            frames: self.frames.clone(),
+            frames,
             frame_mask: (0..k).map(|i| i >= k - self.valid).collect(),
             plan_version: self.plan_version,
         }
@@ -290,9 +366,9 @@ impl TrajectoryEnv {
         Ok((self.observe(), result))
     }
 
-    /// The plan tokens padded to `max_len`, with mask and timestep ids.
+    /// The policy's plan tokens padded to `max_len`, with mask and timestep ids.
     pub fn plan_tokens(&self) -> PlanTokens {
-        self.plan.padded(self.task.info().plan.max_len)
+        PlanTokens::new(&self.policy_tokens, self.task.info().plan.max_len)
     }
 
     /// Whether the task moved to another part than the plan was made for (a block knocked off
@@ -334,7 +410,7 @@ mod tests {
 
     #[test]
     fn frames_shift_and_mask() {
-        let mut e = env(TrajConfig { k: 3, prev_action: true, early_success: false });
+        let mut e = env(TrajConfig { k: 3, prev_action: true, early_success: false, goal_frame: false });
         let o = e.reset(1).unwrap();
         assert_eq!(e.frame_dim(), 6);
         assert_eq!(o.frame_mask, vec![false, false, true]);
@@ -378,6 +454,45 @@ mod tests {
         let tokens = e.plan_tokens();
         assert_eq!(tokens.mask.len(), 32);
         assert!(tokens.len >= 2 && tokens.len <= 32);
+    }
+
+    #[test]
+    fn the_goal_frame_moves_plane_positions_of_plan_and_frames_only() {
+        let cfg = TrajConfig { k: 3, ..TrajConfig::default() };
+        let mut world = TrajectoryEnv::new(task::make("stack-train").unwrap(), cfg.clone());
+        let mut framed = TrajectoryEnv::new(task::make("stack-train").unwrap(), TrajConfig { goal_frame: true, ..cfg });
+        let model = crate::model::ModelConfig {
+            goal_frame: true,
+            ..crate::model::ModelConfig::box_pusher(crate::model::Arch::Gpt2)
+        };
+        assert!(TrajConfig::for_policy(&model).goal_frame, "a goal-frame checkpoint gets its view everywhere");
+        let axes = PlaneAxes::of(framed.task());
+        assert_eq!(axes.goal, Some([3, 4]), "the block's x and y in [agent xyz, block xyz]");
+        assert_eq!(axes.obs.len(), 4, "hand and block x, y; velocities are not positions");
+        let (mut a, mut b) = (world.reset(9).unwrap(), framed.reset(9).unwrap());
+        assert_eq!(world.plan(), framed.plan(), "matching and display stay in world coordinates");
+        let g = axes.goal_of(&world.plan().full);
+        assert_eq!(world.task().goal()[..2], g, "the plan's last block position is the goal");
+        let last = framed.policy_tokens().last().unwrap();
+        assert!(last[3].abs() < 1e-6 && last[4].abs() < 1e-6, "the goal sits at the origin");
+        for (w, f) in world.policy_tokens().iter().zip(framed.policy_tokens()) {
+            assert!((w[0] - g[0] - f[0]).abs() < 1e-6 && (w[1] - g[1] - f[1]).abs() < 1e-6);
+            assert_eq!(w[2], f[2], "heights do not move");
+        }
+        let padded = framed.plan_tokens();
+        assert_eq!(&padded.values[..6], framed.policy_tokens()[0].as_slice());
+        for _ in 0..3 {
+            (a, _) = world.step(&[0.3, -0.2, 0.1, 1.0]).unwrap();
+            (b, _) = framed.step(&[0.3, -0.2, 0.1, 1.0]).unwrap();
+        }
+        assert_eq!(a.obs, b.obs, "the raw observation is untouched");
+        let fd = world.frame_dim();
+        for (i, (wf, ff)) in a.frames.chunks(fd).zip(b.frames.chunks(fd)).enumerate() {
+            for d in 0..fd {
+                let moved = axes.obs.iter().find(|&&(j, _)| j == d).map_or(0.0, |&(_, ax)| g[ax]);
+                assert!((wf[d] - moved - ff[d]).abs() < 1e-6, "frame {i} dim {d}");
+            }
+        }
     }
 
     #[test]

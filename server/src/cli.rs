@@ -275,7 +275,8 @@ where
             write!(out, "{e}")?;
             return Ok(());
         }
-        Err(e) => bail!("{e}"),
+        // clap's message starts with its own "error: "; main adds that prefix for every error.
+        Err(e) => bail!("{}", e.to_string().trim_start_matches("error: ").trim_end()),
     };
     match cli.command {
         None => serve(

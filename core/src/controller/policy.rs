@@ -34,7 +34,7 @@ impl PolicyController {
 impl Controller for PolicyController {
     fn act(&mut self, env: &TrajectoryEnv, obs: &TrajObs) -> Vec<f32> {
         if self.cache.as_ref().is_none_or(|(v, _)| *v != obs.plan_version) {
-            let tokens = env.plan().tokens.as_slice();
+            let tokens = env.policy_tokens();
             let cache = self.net.prefill(&PlanBatch::new(&[tokens], 0, &self.device));
             self.cache = Some((obs.plan_version, cache));
         }
@@ -50,7 +50,7 @@ impl Controller for PolicyController {
                     flat.chunks(t).take(h).map(<[f32]>::to_vec).collect()
                 })
                 .collect();
-            self.attention = Some(Attention { weights, plan_tokens: env.plan().tokens.len() });
+            self.attention = Some(Attention { weights, plan_tokens: env.policy_tokens().len() });
         }
         out.mean.into_data().iter::<f32>().collect()
     }

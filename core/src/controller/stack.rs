@@ -28,6 +28,8 @@ const NEAR: f32 = 0.06;
 const BAND: f32 = 0.05;
 /// Hand height above the grasp pose at which the open pads clear the block's top.
 const CLEAR: f32 = 0.045;
+/// Height above its resting place at which a carried block clears the neighbours of its goal.
+const LIFT: f32 = 0.025;
 /// Fingers must open past this before the hand leaves a placed block.
 const OPEN: f32 = 0.035;
 
@@ -93,9 +95,16 @@ impl Controller for StackOracle {
                 let at: [f32; 3] =
                     std::array::from_fn(|i| goal[i] + hand[i] - block[i] + if i == 2 { 0.003 } else { 0.0 });
                 let off = dxy(block, goal);
-                if off > AIM && off < NEAR && block[2] > goal[2] + 0.02 {
-                    // Slightly off above the goal, the block clear of the tower: correct across here.
-                    ([at[0], at[1], hand[2]], false)
+                if off > AIM && off < NEAR {
+                    // Slightly off above the goal: correct across once the block clears its
+                    // neighbours' tops, rising only that far. A label that climbs to the safe
+                    // height from a block lowered a little askew teaches a clone to hover and loop.
+                    let clear = at[2] + LIFT;
+                    if hand[2] > clear - 0.005 {
+                        ([at[0], at[1], hand[2].max(clear)], false)
+                    } else {
+                        ([hand[0], hand[1], clear], false)
+                    }
                 } else {
                     (via_safe_height(hand, at, safe), false)
                 }

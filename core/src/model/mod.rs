@@ -65,6 +65,10 @@ pub struct ModelConfig {
     /// reference). Not in the paper; see [`InputNorm`].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub input_norm: Option<InputNorm>,
+    /// Read every table-plane position relative to the plan's goal (not in the paper; see
+    /// [`crate::traj_env::TrajConfig::goal_frame`]). Off in the reference and in old checkpoints.
+    #[serde(default)]
+    pub goal_frame: bool,
 }
 
 /// `x' = (x - shift) / scale` per dimension of the plan tokens and of the student frames.
@@ -129,6 +133,7 @@ impl ModelConfig {
             head_hidden: 128,
             log_std_init: -0.5,
             input_norm: None,
+            goal_frame: false,
         }
     }
 
@@ -150,6 +155,7 @@ impl ModelConfig {
             head_hidden: 128,
             log_std_init: -0.5,
             input_norm: None,
+            goal_frame: false,
         }
     }
 
@@ -185,6 +191,10 @@ impl ModelConfig {
         }
         if let Some(norm) = &self.input_norm {
             norm.validate(self.plan_dim, self.frame_dim())?;
+        }
+        if self.goal_frame && matches!(self.model, Arch::Gc | Arch::Sgc) {
+            // Their flat input is not a plan and frames, and it already holds the goal.
+            return Err("model.goal_frame needs a model that reads plan tokens and frames (gpt2, lstm)".into());
         }
         Ok(())
     }

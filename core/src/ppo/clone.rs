@@ -20,7 +20,7 @@ use super::{Buffer, Trainer, gather_inputs, host, oracle_label, prefill, step_in
 use crate::controller::Controller;
 use crate::rollout::TRAIN_SEED_BASE;
 use crate::task;
-use crate::traj_env::{TrajConfig, TrajectoryEnv};
+use crate::traj_env::{PlaneAxes, TrajConfig, TrajectoryEnv};
 
 /// Settings of the DAgger warm start (all rounds together take `rounds · episodes` episodes).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -155,7 +155,7 @@ impl Trainer {
         let m = &self.cfg.model;
         let infer = self.device.clone().inner();
         let net = self.net.valid();
-        let traj_cfg = TrajConfig { k: m.k, prev_action: m.prev_action, early_success: true };
+        let traj_cfg = TrajConfig::for_policy(m);
         let mut envs = Vec::with_capacity(seeds.len());
         let mut obs = Vec::with_capacity(seeds.len());
         let mut oracles: Vec<Box<dyn Controller>> = Vec::with_capacity(seeds.len());
@@ -168,7 +168,7 @@ impl Trainer {
         let mut versions: Vec<u64> = obs.iter().map(|o| o.plan_version).collect();
         let mut plan_of: Vec<usize> = Vec::with_capacity(seeds.len());
         for env in &envs {
-            plans.push(env.plan().tokens.clone());
+            plans.push(env.policy_tokens().to_vec());
             plan_of.push(plans.len() - 1);
         }
         let mut cache = prefill(&net, plans, &plan_of, &infer);
@@ -213,7 +213,7 @@ impl Trainer {
                 (0..envs.len()).filter(|&i| live[i] && obs[i].plan_version != versions[i]).collect();
             for &i in &changed {
                 versions[i] = obs[i].plan_version;
-                plans.push(envs[i].plan().tokens.clone());
+                plans.push(envs[i].policy_tokens().to_vec());
                 plan_of[i] = plans.len() - 1;
             }
             if !changed.is_empty() {
@@ -283,22 +283,10 @@ struct ShiftAxes {
 }
 
 impl ShiftAxes {
-    /// The `*_x` and `*_y` dimensions of the task's plan and observation layouts.
+    /// The table-plane dimensions ([`PlaneAxes`]) of the task's plan and observation layouts.
     fn of_task(task_id: &str, m: &crate::model::ModelConfig) -> Result<Self, String> {
         let t = task::make(task_id).map_err(|e| e.to_string())?;
-        let axes = |names: &[&str]| -> Vec<(usize, usize)> {
-            let axis = |n: &str| {
-                if n.ends_with("_x") {
-                    Some(0)
-                } else if n.ends_with("_y") {
-                    Some(1)
-                } else {
-                    None
-                }
-            };
-            names.iter().enumerate().filter_map(|(i, n)| axis(n).map(|a| (i, a))).collect()
-        };
-        let (plan, frame) = (axes(&t.info().layout.names), axes(&t.spec().observation_names));
+        let PlaneAxes { plan, obs: frame, .. } = PlaneAxes::of(t.as_ref());
         if plan.iter().any(|&(i, _)| i >= m.plan_dim) || frame.iter().any(|&(i, _)| i >= m.frame_dim()) {
             return Err(format!("{task_id}'s layouts do not fit the model's input sizes"));
         }
@@ -427,6 +415,12 @@ mod tests {
         gc.validate().unwrap();
         let shifted = TrainConfig { warm_start: Some(ws), ..gc };
         assert!(shifted.validate().is_err_and(|e| e.contains("shift_xy")));
+        // In the goal frame every goal sits at the origin; a shift would move it off.
+        let framed = ModelConfig { goal_frame: true, ..ModelConfig::box_pusher(Arch::Gpt2) };
+        let both = TrainConfig { model: framed.clone(), ..shifted.clone() };
+        assert!(both.validate().is_err_and(|e| e.contains("goal_frame")));
+        let gc_framed = TrainConfig { model: ModelConfig { model: Arch::Gc, ..framed }, warm_start: None, ..shifted };
+        assert!(gc_framed.validate().is_err_and(|e| e.contains("model.goal_frame")));
 
         // Box Pusher: every dim is a plane position; k = 2 frames of 4, two plans.
         let m = ModelConfig::box_pusher(Arch::Gpt2);

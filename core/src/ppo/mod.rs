@@ -71,6 +71,11 @@ pub struct PpoConfig {
     /// pass's mean approx-KL exceeds `kl_stop · target_kl`.
     #[serde(default)]
     pub accumulate_grads: bool,
+    /// Sets the actor's log_std on every action dimension before the first epoch, after any warm
+    /// start or `--init-from` (not in the paper). A clone's log_std is its residual, and sampling
+    /// that much noise undoes a precise grasp; unset keeps it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_log_std: Option<f32>,
 }
 
 impl Default for PpoConfig {
@@ -92,6 +97,7 @@ impl Default for PpoConfig {
             bc_dims: Vec::new(),
             bc_only: false,
             accumulate_grads: false,
+            start_log_std: None,
         }
     }
 }
@@ -149,6 +155,10 @@ impl TrainConfig {
                 // Their flat input is not a plan and frames; there is nothing named to move.
                 return Err("warm_start.shift_xy needs a model that reads plan tokens and frames (gpt2, lstm)".into());
             }
+            if ws.shift_xy > 0.0 && self.model.goal_frame {
+                // The goal frame already puts every goal at the origin; a shift would move it off.
+                return Err("warm_start.shift_xy and model.goal_frame exclude each other".into());
+            }
         }
         let v = &self.validation;
         if v.every > 0 && (v.episodes == 0 || v.seed.saturating_add(v.episodes as u64) > TRAIN_SEED_BASE) {
@@ -172,6 +182,9 @@ impl TrainConfig {
         }
         if !p.bc_coef.is_finite() || p.bc_coef < 0.0 {
             return Err(format!("ppo.bc_coef must be a finite number >= 0, got {}", p.bc_coef));
+        }
+        if p.start_log_std.is_some_and(|l| !l.is_finite()) {
+            return Err("ppo.start_log_std must be finite".into());
         }
         if p.bc_only && (p.bc_coef <= 0.0 || p.bc_dims.is_empty() || p.bc_dims.len() >= self.model.act_dim) {
             return Err("ppo.bc_only needs ppo.bc_coef > 0 and ppo.bc_dims naming some, not all, action dims".into());
@@ -446,6 +459,10 @@ impl Trainer {
     /// Collects one epoch of experience and updates the policy on it.
     pub fn run_epoch(&mut self) -> Result<EpochMetrics, String> {
         let start = web_time::Instant::now();
+        if let (0, Some(l)) = (self.epoch, self.cfg.ppo.start_log_std) {
+            let log_std = TensorData::new(vec![l; self.cfg.model.act_dim], [self.cfg.model.act_dim]);
+            self.net = self.net.clone().with_log_std(Tensor::from_data(log_std, &self.device));
+        }
         let (buffer, plans, stats) = self.collect()?;
         let update = self.update(buffer, &plans)?;
         self.epoch += 1;
@@ -494,7 +511,7 @@ impl Trainer {
         let net = self.net.valid();
         let infer = self.device.clone().inner();
         let mut rng = crate::rng(self.cfg.seed ^ (self.epoch as u64).wrapping_mul(0xa076_1d64_78bd_642f));
-        let traj_cfg = TrajConfig { k: m.k, prev_action: m.prev_action, early_success: false };
+        let traj_cfg = TrajConfig { early_success: false, ..TrajConfig::for_policy(&m) };
         let mut envs: Vec<TrajectoryEnv> = Vec::with_capacity(p.n_envs);
         let mut obs = Vec::with_capacity(p.n_envs);
         let mut episodes = vec![0usize; p.n_envs];
@@ -508,7 +525,7 @@ impl Trainer {
         let mut oracles: Vec<Box<dyn Controller>> =
             if guided { envs.iter().map(|e| e.task().oracle()).collect() } else { Vec::new() };
         // Every plan of the epoch gets an id; samples refer to their plan by it.
-        let mut plans: Vec<Vec<Vec<f32>>> = envs.iter().map(|e| e.plan().tokens.clone()).collect();
+        let mut plans: Vec<Vec<Vec<f32>>> = envs.iter().map(|e| e.policy_tokens().to_vec()).collect();
         let mut plan_of_env: Vec<usize> = (0..p.n_envs).collect();
         let mut cache = prefill(&net, &plans, &plan_of_env, &infer);
         let n = p.n_envs;
@@ -586,7 +603,7 @@ impl Trainer {
                     if guided {
                         oracles[i] = envs[i].task().oracle();
                     }
-                    plans.push(envs[i].plan().tokens.clone());
+                    plans.push(envs[i].policy_tokens().to_vec());
                     plan_of_env[i] = plans.len() - 1;
                 }
                 cache = prefill(&net, &plans, &plan_of_env, &infer);
@@ -1101,6 +1118,29 @@ mod tests {
         assert!(m1.value_loss > 0.0);
         trainer.run_epoch().unwrap();
         assert_ne!(log_std(&trainer), start, "the actor never moved after it");
+    }
+
+    #[test]
+    fn a_start_log_std_is_set_before_the_first_epoch_only() {
+        let device = Device::flex();
+        let ppo = PpoConfig {
+            n_envs: 4,
+            steps_per_epoch: 400,
+            minibatch: 200,
+            critic_warmup: 1,
+            start_log_std: Some(-4.0),
+            ..Default::default()
+        };
+        let cfg = box_pusher_run(6, ppo);
+        let mut trainer = Trainer::new(cfg.clone(), &device).unwrap();
+        trainer.run_epoch().unwrap();
+        // The warm-up froze the actor, so what it holds is what the first rollout sampled with.
+        assert_eq!(host(trainer.net.log_std().inner()), vec![-4.0; cfg.model.act_dim]);
+        trainer.run_epoch().unwrap();
+        assert_ne!(host(trainer.net.log_std().inner()), vec![-4.0; cfg.model.act_dim], "set again after epoch 1");
+        let bad = PpoConfig { start_log_std: Some(f32::NAN), ..cfg.ppo.clone() };
+        let err = TrainConfig { ppo: bad, ..cfg }.validate().unwrap_err();
+        assert!(err.contains("start_log_std"), "{err}");
     }
 
     /// The update must see exactly what the rollout saw: before any step, every sample's
