@@ -33,6 +33,8 @@ const LIFT: f32 = 0.025;
 /// Fingers must open past this before the hand leaves a placed block.
 const OPEN: f32 = 0.035;
 
+/// Finger speed (m/s) below which the pads have stopped.
+const STILL: f32 = 0.02;
 /// Pads closed further than this hold nothing.
 const EMPTY: f32 = 0.01;
 
@@ -82,7 +84,10 @@ impl Controller for StackOracle {
         let safe = (goal[2] + DROP + 0.12).max(plan_top.min(0.5));
         let site = [hand[0], hand[1], hand[2] - DROP];
         let between = dist3(site, block) < 0.015;
-        let held = in_grip(site, block) && (EMPTY..GRIPPING).contains(&fingers);
+        // Pads that have stopped on a block grip it, however wide it sits between them: a block
+        // tilted against a neighbour stops them past GRIPPING, and waiting for more never ends.
+        let still = o[8].abs().max(o[9].abs()) < STILL;
+        let held = in_grip(site, block) && (EMPTY..if still { OPEN } else { GRIPPING }).contains(&fingers);
         // The pads are moving around the block (closing on it, or opening off it): hold still.
         let settling = between && fingers < OPEN;
 
@@ -156,6 +161,44 @@ mod tests {
         assert!(!in_grip(site, [0.0, 0.0, 0.13]), "pushed up the pads");
         assert!(!in_grip(site, [0.03, 0.0, 0.1]), "beside a pad, on the closing axis");
         assert!(!in_grip(site, [0.0, 0.0, 0.05]), "below the pads");
+    }
+
+    /// Pads that stopped wide on a tilted block hold it: the oracle carries it off instead of
+    /// waiting for ever for them to close further. Pads still closing are waited for.
+    #[test]
+    fn pads_stopped_wide_on_a_block_are_a_grip() {
+        let mut env = TrajectoryEnv::new(crate::task::make("stack-train").unwrap(), Default::default());
+        let mut obs = env.reset(3).unwrap();
+        let o = &mut obs.obs;
+        let block = [o[10], o[11], o[12]];
+        o[..3].copy_from_slice(&[block[0], block[1], block[2] + DROP]);
+        o[3..6].fill(0.0);
+        o[6..8].fill(0.024);
+        let lifts = |a: &[f32]| a[3] < 0.0 && a[..3].iter().any(|v| v.abs() > 0.1);
+        o[8..10].fill(0.0);
+        let a = StackOracle.act(&env, &obs);
+        assert!(lifts(&a), "stopped pads: {a:?}");
+        obs.obs[8..10].fill(-0.1);
+        let a = StackOracle.act(&env, &obs);
+        assert!(a[..3].iter().all(|v| v.abs() < 1e-6) && a[3] < 0.0, "closing pads: {a:?}");
+    }
+
+    /// A block lowered 2 cm askew, 1 cm above its goal, is lifted just clear and moved across,
+    /// not taken back up to the safe height (which teaches a clone to loop).
+    #[test]
+    fn a_block_lowered_askew_is_re_aimed_from_just_above() {
+        let mut env = TrajectoryEnv::new(crate::task::make("stack-train").unwrap(), Default::default());
+        let mut obs = env.reset(3).unwrap();
+        let end = env.plan().full.last().unwrap().clone();
+        let block = [end[3], end[4] + 0.02, end[5] + 0.01];
+        let o = &mut obs.obs;
+        o[..3].copy_from_slice(&[block[0], block[1], block[2] + DROP]);
+        o[3..6].fill(0.0);
+        o[6..10].copy_from_slice(&[0.018, 0.018, 0.0, 0.0]);
+        o[10..13].copy_from_slice(&block);
+        let a = StackOracle.act(&env, &obs);
+        assert!(a[3] < 0.0, "still held: {a:?}");
+        assert!(a[2] > 0.0 && a[2] * REACH < LIFT, "rises only clear of the neighbours: {a:?}");
     }
 
     /// A clone of the oracle drifts a little sideways on every step; the oracle's labels along such

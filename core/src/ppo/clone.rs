@@ -51,6 +51,12 @@ pub struct WarmStartConfig {
     /// table, not a maze's walls); the label, a function of relative positions, stays.
     #[serde(default)]
     pub shift_xy: f32,
+    /// Roll every episode to its time limit, as the reference's training episodes do, instead
+    /// of ending it at the first success. The clone then also learns what follows success: going
+    /// home, which the next part of a multi-block build waits for. Off keeps the shipped runs'
+    /// recipe.
+    #[serde(default)]
+    pub full_episodes: bool,
 }
 
 impl WarmStartConfig {
@@ -155,7 +161,8 @@ impl Trainer {
         let m = &self.cfg.model;
         let infer = self.device.clone().inner();
         let net = self.net.valid();
-        let traj_cfg = TrajConfig::for_policy(m);
+        let full = self.cfg.warm_start.as_ref().is_some_and(|ws| ws.full_episodes);
+        let traj_cfg = TrajConfig { early_success: !full, ..TrajConfig::for_policy(m) };
         let mut envs = Vec::with_capacity(seeds.len());
         let mut obs = Vec::with_capacity(seeds.len());
         let mut oracles: Vec<Box<dyn Controller>> = Vec::with_capacity(seeds.len());
@@ -370,6 +377,7 @@ mod tests {
             final_lr: None,
             first_round: 0,
             shift_xy: 0.0,
+            full_episodes: false,
         }
     }
 
@@ -395,6 +403,29 @@ mod tests {
         // a fitted one is not, and its log_std follows the residual below the initial -0.5.
         assert!(reports[1].mse < 0.3, "{:?}", reports[1]);
         assert!(reports[1].log_std.iter().all(|&l| (-3.0..-0.5).contains(&l)), "{:?}", reports[1]);
+    }
+
+    /// The oracle solves box-pusher seeds well inside its 200 steps; full episodes record all 200.
+    #[test]
+    fn full_episodes_run_past_success_to_the_time_limit() {
+        let run = |full_episodes| {
+            let ws = WarmStartConfig { episodes: 2, full_episodes, ..tiny() };
+            let cfg = TrainConfig {
+                task: "box-pusher".into(),
+                seed: 4,
+                model: ModelConfig::box_pusher(Arch::Gpt2),
+                ppo: PpoConfig { n_envs: 2, steps_per_epoch: 200, minibatch: 100, ..PpoConfig::default() },
+                warm_start: Some(ws),
+                validation: Default::default(),
+            };
+            let mut trainer = Trainer::new(cfg, &Device::flex()).unwrap();
+            trainer.warm_start(&mut |_| {}).unwrap().remove(0)
+        };
+        let (short, full) = (run(false), run(true));
+        assert_eq!(short.success_rate, 1.0);
+        assert_eq!(full.success_rate, 1.0, "success is still counted once the episode runs on");
+        assert!(short.samples < 2 * 200, "{short:?}");
+        assert_eq!(full.samples, 2 * 200, "{full:?}");
     }
 
     #[test]
