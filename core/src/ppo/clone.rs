@@ -381,18 +381,22 @@ mod tests {
         }
     }
 
-    #[test]
-    fn a_warm_start_fits_the_oracle_and_narrows_the_policy() {
-        let ws = WarmStartConfig { rounds: 2, episodes: 8, steps: 150, batch: 128, ..tiny() };
-        let cfg = TrainConfig {
+    /// A Box Pusher GPT2 run of `ws` on `n_envs` envs (PPO never runs in these tests).
+    fn box_pusher_clone(ws: WarmStartConfig, n_envs: usize) -> TrainConfig {
+        TrainConfig {
             task: "box-pusher".into(),
             seed: 4,
             model: ModelConfig::box_pusher(Arch::Gpt2),
-            ppo: PpoConfig { n_envs: 4, steps_per_epoch: 400, minibatch: 100, ..PpoConfig::default() },
+            ppo: PpoConfig { n_envs, steps_per_epoch: 100 * n_envs, minibatch: 100, ..PpoConfig::default() },
             warm_start: Some(ws),
             validation: Default::default(),
-        };
-        let mut trainer = Trainer::new(cfg, &Device::flex()).unwrap();
+        }
+    }
+
+    #[test]
+    fn a_warm_start_fits_the_oracle_and_narrows_the_policy() {
+        let ws = WarmStartConfig { rounds: 2, episodes: 8, steps: 150, batch: 128, ..tiny() };
+        let mut trainer = Trainer::new(box_pusher_clone(ws, 4), &Device::flex()).unwrap();
         let mut seen = Vec::new();
         let reports = trainer.warm_start(&mut |r| seen.push(r.round)).unwrap();
         assert_eq!(seen, vec![0, 1]);
@@ -410,15 +414,7 @@ mod tests {
     fn full_episodes_run_past_success_to_the_time_limit() {
         let run = |full_episodes| {
             let ws = WarmStartConfig { episodes: 2, full_episodes, ..tiny() };
-            let cfg = TrainConfig {
-                task: "box-pusher".into(),
-                seed: 4,
-                model: ModelConfig::box_pusher(Arch::Gpt2),
-                ppo: PpoConfig { n_envs: 2, steps_per_epoch: 200, minibatch: 100, ..PpoConfig::default() },
-                warm_start: Some(ws),
-                validation: Default::default(),
-            };
-            let mut trainer = Trainer::new(cfg, &Device::flex()).unwrap();
+            let mut trainer = Trainer::new(box_pusher_clone(ws, 2), &Device::flex()).unwrap();
             trainer.warm_start(&mut |_| {}).unwrap().remove(0)
         };
         let (short, full) = (run(false), run(true));

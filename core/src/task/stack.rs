@@ -24,6 +24,9 @@ pub const STEPS_PER_BLOCK: usize = 150;
 pub enum Build {
     /// One block onto a tower of 0–2 at a random spot (training).
     Train,
+    /// `Train` with the arm's rest pose drawn per episode, where the hand starts and each plan
+    /// ends (a training variation, not in the reference).
+    TrainHome,
     /// A tower of N blocks.
     Tower(usize),
     /// A pyramid with N blocks in its bottom row (3 → 3-2-1).
@@ -35,7 +38,7 @@ pub enum Build {
 impl Build {
     fn blocks(&self) -> usize {
         match self {
-            Self::Train => 1,
+            Self::Train | Self::TrainHome => 1,
             Self::Tower(n) => *n,
             Self::Pyramid(n) => n * (n + 1) / 2,
             Self::Custom(goals) => goals.len(),
@@ -81,6 +84,8 @@ pub struct StackTask {
     info: TaskInfo,
     build: Build,
     heights: Heights,
+    /// Where the hand rests: it starts near here and every plan part ends here.
+    home: [f32; 3],
     /// Block indices to knock back to the spawn area right after they are placed.
     knocks: Vec<usize>,
     knocks_wanted: usize,
@@ -95,6 +100,11 @@ impl StackTask {
             Build::Train => (
                 "stack-train".to_string(),
                 "Pick one block and place it on a tower of 0–2 (training task)".to_string(),
+                200,
+            ),
+            Build::TrainHome => (
+                "stack-train-home".to_string(),
+                "stack-train with the arm's rest pose drawn per episode (training variation)".to_string(),
                 200,
             ),
             Build::Tower(n) => (
@@ -139,6 +149,7 @@ impl StackTask {
             info,
             build,
             heights: Heights::test(),
+            home: HOME,
             knocks: Vec::new(),
             knocks_wanted: 0,
             rng: crate::rng(0),
@@ -160,7 +171,7 @@ impl StackTask {
         let mut u = |lo: f32, hi: f32| rng.random_range(lo..=hi);
         let z = |i: usize| (2 * i + 1) as f32 * 0.02;
         match &self.build {
-            Build::Train => {
+            Build::Train | Build::TrainHome => {
                 let prebuilt = u(0.0, 2.999) as usize;
                 let base = [-0.56f32, 0.0];
                 let from_base = |p: [f32; 2]| ((p[0] - base[0]).powi(2) + (p[1] - base[1]).powi(2)).sqrt();
@@ -177,7 +188,11 @@ impl StackTask {
                         break p;
                     }
                 };
-                let hand: [f32; 3] = std::array::from_fn(|i| HOME[i] + u(-0.07, 0.07));
+                // Drawn only for TrainHome, so that stack-train's episodes stay as they were.
+                self.home =
+                    if self.build == Build::TrainHome { [u(-0.42, -0.12), u(-0.15, 0.15), HOME[2]] } else { HOME };
+                let home = self.home;
+                let hand: [f32; 3] = std::array::from_fn(|i| home[i] + u(-0.07, 0.07));
                 self.heights = Heights::train(u(0.0, 0.32), u(0.0, 0.16));
                 let goals = (0..=prebuilt).map(|i| [goal[0], goal[1], z(i)]).collect();
                 let mut spawns = vec![[0.0; 3]; prebuilt];
@@ -209,7 +224,7 @@ impl StackTask {
                         (o, goals, [-0.12, 0.02])
                     }
                     Build::Custom(goals) => ([goals[0][0], goals[0][1]], goals.clone(), [-0.14, 0.05]),
-                    Build::Train => unreachable!(),
+                    Build::Train | Build::TrainHome => unreachable!(),
                 };
                 let spawns = goals
                     .iter()
@@ -223,13 +238,14 @@ impl StackTask {
                     })
                     .collect();
                 self.heights = Heights::test();
+                self.home = HOME;
                 StackLayout { hand: HOME, goals, spawns, prebuilt: 0 }
             }
         }
     }
 
     fn tolerance(&self) -> f32 {
-        if self.build == Build::Train { 0.02 } else { 0.025 }
+        if matches!(self.build, Build::Train | Build::TrainHome) { 0.02 } else { 0.025 }
     }
 }
 
@@ -274,7 +290,7 @@ impl TaskEnv for StackTask {
     fn plan(&self, _variant: usize) -> Result<Vec<Vec<f32>>, PlanError> {
         let e = self.env();
         let c = e.current();
-        Ok(stack_plan::pick_place(e.hand(), e.block(c), e.layout().goals[c], HOME, &self.heights))
+        Ok(stack_plan::pick_place(e.hand(), e.block(c), e.layout().goals[c], self.home, &self.heights))
     }
     fn plan_from_sketch(&self, _sketch: &[[f32; 2]]) -> Result<Vec<Vec<f32>>, PlanError> {
         // A top-down 2-D sketch cannot say when the hand goes down to grasp; the workbench builds
@@ -408,6 +424,28 @@ mod tests {
         }
         assert!(check_layout(&[[0.0, 0.0, 0.02], [0.0, 0.0, f32::NAN]]) == Err(LayoutError::Outside(1)));
         assert!(check_layout(&[]) == Err(LayoutError::Empty));
+    }
+
+    /// stack-train-home draws the rest pose per episode: every plan ends there and the hand starts
+    /// near it. stack-train keeps the fixed one.
+    #[test]
+    fn the_home_variation_moves_the_rest_pose_and_the_plan_end() {
+        let ends = |build: Build| -> Vec<[f32; 3]> {
+            let mut t = StackTask::new(build);
+            (0..8)
+                .map(|seed| {
+                    t.reset(seed);
+                    let end = t.plan(0).unwrap().last().unwrap().clone();
+                    assert!(dist3(t.env().hand(), [end[0], end[1], end[2]]) < 0.07 * 3f32.sqrt() + 1e-4);
+                    [end[0], end[1], end[2]]
+                })
+                .collect()
+        };
+        assert!(ends(Build::Train).iter().all(|&e| e == HOME));
+        let moved = ends(Build::TrainHome);
+        assert!(moved.iter().all(|e| (-0.42..=-0.12).contains(&e[0]) && e[1].abs() <= 0.15 && e[2] == HOME[2]));
+        assert!(moved.windows(2).all(|w| w[0] != w[1]), "{moved:?}");
+        assert!(oracle_rate("stack-train-home", 8) >= 0.9);
     }
 
     fn oracle_rate(id: &str, episodes: usize) -> f64 {
