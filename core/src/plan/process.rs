@@ -91,11 +91,6 @@ impl ProcessedPlan {
     pub fn last(&self) -> &[f32] {
         self.full.last().expect("a processed plan is never empty")
     }
-
-    /// The model's view: right-padded tokens with mask and timestep ids.
-    pub fn padded(&self, max_len: usize) -> PlanTokens {
-        PlanTokens::new(&self.tokens, max_len)
-    }
 }
 
 /// Plan tokens laid out for the model.
