@@ -114,6 +114,7 @@ pub fn task_ids() -> Vec<&'static str> {
         "couch-long-6",
         "stack-train",
         "stack-train-home",
+        "stack-train-wide",
         "stack-tower-4",
         "stack-tower-5",
         "stack-tower-6",
@@ -150,7 +151,7 @@ fn parse_couch(id: &str) -> Option<(bool, usize)> {
     (1..=MAX_CORNERS).contains(&n).then_some((long, n))
 }
 
-/// `stack-train`, `stack-train-home`, `stack-tower-N` (1 ≤ N ≤ 16), `stack-pyramid-N` (1 ≤ N ≤ 5), and
+/// `stack-train`, `stack-train-home`, `stack-train-wide`, `stack-tower-N` (1 ≤ N ≤ 16), `stack-pyramid-N` (1 ≤ N ≤ 5), and
 /// `stack-custom:[[x, y, z], …]` (goal centres, built in order).
 fn parse_stack(id: &str) -> Option<Result<Build, TaskError>> {
     let rest = id.strip_prefix("stack-")?;
@@ -159,6 +160,9 @@ fn parse_stack(id: &str) -> Option<Result<Build, TaskError>> {
     }
     if rest == "train-home" {
         return Some(Ok(Build::TrainHome));
+    }
+    if rest == "train-wide" {
+        return Some(Ok(Build::TrainWide));
     }
     if let Some(json) = rest.strip_prefix("custom:") {
         let goals = serde_json::from_str::<Vec<[f32; 3]>>(json)

@@ -27,6 +27,9 @@ pub enum Build {
     /// `Train` with the arm's rest pose drawn per episode, where the hand starts and each plan
     /// ends (a training variation, not in the reference).
     TrainHome,
+    /// `TrainHome` with the above-goal variation Δg drawn from [0, 0.24] instead of the reference's
+    /// [0, 0.16], so that the test plans' Δg = 0.2 lies inside it (a training variation).
+    TrainWide,
     /// A tower of N blocks.
     Tower(usize),
     /// A pyramid with N blocks in its bottom row (3 → 3-2-1).
@@ -38,7 +41,7 @@ pub enum Build {
 impl Build {
     fn blocks(&self) -> usize {
         match self {
-            Self::Train | Self::TrainHome => 1,
+            Self::Train | Self::TrainHome | Self::TrainWide => 1,
             Self::Tower(n) => *n,
             Self::Pyramid(n) => n * (n + 1) / 2,
             Self::Custom(goals) => goals.len(),
@@ -107,6 +110,11 @@ impl StackTask {
                 "stack-train with the arm's rest pose drawn per episode (training variation)".to_string(),
                 200,
             ),
+            Build::TrainWide => (
+                "stack-train-wide".to_string(),
+                "stack-train-home with above-goal heights that cover the test plans' (training variation)".to_string(),
+                200,
+            ),
             Build::Tower(n) => (
                 format!("stack-tower-{n}"),
                 format!("Build a tower of {n} blocks, one block at a time"),
@@ -171,7 +179,7 @@ impl StackTask {
         let mut u = |lo: f32, hi: f32| rng.random_range(lo..=hi);
         let z = |i: usize| (2 * i + 1) as f32 * 0.02;
         match &self.build {
-            Build::Train | Build::TrainHome => {
+            Build::Train | Build::TrainHome | Build::TrainWide => {
                 let prebuilt = u(0.0, 2.999) as usize;
                 let base = [-0.56f32, 0.0];
                 let from_base = |p: [f32; 2]| ((p[0] - base[0]).powi(2) + (p[1] - base[1]).powi(2)).sqrt();
@@ -188,12 +196,13 @@ impl StackTask {
                         break p;
                     }
                 };
-                // Drawn only for TrainHome, so that stack-train's episodes stay as they were.
-                self.home =
-                    if self.build == Build::TrainHome { [u(-0.42, -0.12), u(-0.15, 0.15), HOME[2]] } else { HOME };
+                // Drawn only for the variations, so that stack-train's episodes stay as they were.
+                let varied = matches!(self.build, Build::TrainHome | Build::TrainWide);
+                self.home = if varied { [u(-0.42, -0.12), u(-0.15, 0.15), HOME[2]] } else { HOME };
                 let home = self.home;
                 let hand: [f32; 3] = std::array::from_fn(|i| home[i] + u(-0.07, 0.07));
-                self.heights = Heights::train(u(0.0, 0.32), u(0.0, 0.16));
+                let dg_max = if self.build == Build::TrainWide { 0.24 } else { 0.16 };
+                self.heights = Heights::train(u(0.0, 0.32), u(0.0, dg_max));
                 let goals = (0..=prebuilt).map(|i| [goal[0], goal[1], z(i)]).collect();
                 let mut spawns = vec![[0.0; 3]; prebuilt];
                 spawns.push([spawn[0], spawn[1], 0.02]);
@@ -224,7 +233,7 @@ impl StackTask {
                         (o, goals, [-0.12, 0.02])
                     }
                     Build::Custom(goals) => ([goals[0][0], goals[0][1]], goals.clone(), [-0.14, 0.05]),
-                    Build::Train | Build::TrainHome => unreachable!(),
+                    Build::Train | Build::TrainHome | Build::TrainWide => unreachable!(),
                 };
                 let spawns = goals
                     .iter()
@@ -245,7 +254,7 @@ impl StackTask {
     }
 
     fn tolerance(&self) -> f32 {
-        if matches!(self.build, Build::Train | Build::TrainHome) { 0.02 } else { 0.025 }
+        if matches!(self.build, Build::Train | Build::TrainHome | Build::TrainWide) { 0.02 } else { 0.025 }
     }
 }
 
@@ -446,6 +455,25 @@ mod tests {
         assert!(moved.iter().all(|e| (-0.42..=-0.12).contains(&e[0]) && e[1].abs() <= 0.15 && e[2] == HOME[2]));
         assert!(moved.windows(2).all(|w| w[0] != w[1]), "{moved:?}");
         assert!(oracle_rate("stack-train-home", 8) >= 0.9);
+    }
+
+    /// stack-train-wide is stack-train-home with Δg drawn from [0, 0.24]: same homes and layouts per
+    /// seed, above-goal heights that reach past the reference's 0.05 + 0.16 and cover the test's 0.25.
+    #[test]
+    fn the_wide_variation_stretches_only_the_above_goal_height() {
+        let (mut home, mut wide) = (StackTask::new(Build::TrainHome), StackTask::new(Build::TrainWide));
+        let mut highest: f32 = 0.0;
+        for seed in 0..64 {
+            home.reset(seed);
+            wide.reset(seed);
+            assert_eq!(home.home, wide.home);
+            assert_eq!(home.env().layout().goals, wide.env().layout().goals);
+            assert_eq!(home.heights.above_block, wide.heights.above_block);
+            assert!((0.05..=0.29).contains(&wide.heights.above_goal));
+            highest = highest.max(wide.heights.above_goal);
+        }
+        assert!(highest > Heights::test().above_goal, "{highest}");
+        assert!(oracle_rate("stack-train-wide", 8) >= 0.9);
     }
 
     fn oracle_rate(id: &str, episodes: usize) -> f64 {
