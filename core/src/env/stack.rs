@@ -47,6 +47,12 @@ pub struct StackConfig {
     pub substeps: usize,
     /// Control period, seconds.
     pub dt: f32,
+    /// Distance within which rapier keeps a speculative contact, metres (its default is 0.02,
+    /// half a block: 2 cm let a closing pad push a pyramid block 1.2 cm away).
+    pub prediction_distance: f32,
+    /// Whether rapier may reuse a pair's contacts while it moved less than 5 cm (off: stale
+    /// contacts at the scale of these blocks).
+    pub contact_recycling: bool,
 }
 
 impl Default for StackConfig {
@@ -69,6 +75,8 @@ impl Default for StackConfig {
             table_half: 0.6,
             substeps: 25,
             dt: 0.05,
+            prediction_distance: 0.002,
+            contact_recycling: false,
         }
     }
 }
@@ -191,6 +199,9 @@ impl Stack {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -9.81);
         world.integration_parameters.dt = cfg.dt / cfg.substeps as f32;
+        // length_unit is 1, so the normalised distance is in metres.
+        world.integration_parameters.normalized_prediction_distance = cfg.prediction_distance;
+        world.integration_parameters.contact_recycling = cfg.contact_recycling;
         let (t, wall) = (cfg.table_half, 0.05);
         world.insert(
             RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, -0.05)),
@@ -528,6 +539,27 @@ mod tests {
         // Opening drops it back onto the table.
         drive(&mut env, [0.0, 0.0, 0.3], 1.0, 20);
         assert!(env.block(0)[2] < 0.03, "{:?}", env.block(0));
+    }
+
+    /// Lowering open pads onto a block and closing them leaves a neighbour 3 mm beyond the outer
+    /// pad (and 12 mm to its side) alone: with rapier's 2 cm prediction distance and contact
+    /// recycling it was shoved 3.4 cm, as pyramid blocks were thrown off their goals.
+    #[test]
+    fn closing_pads_do_not_push_a_block_they_do_not_touch() {
+        let neighbour = [0.075, 0.0395, 0.02];
+        let mut env = Stack::new(StackConfig::default());
+        let layout = StackLayout {
+            hand: [0.0, 0.0, 0.2],
+            goals: vec![neighbour, [0.2, 0.2, 0.02]],
+            spawns: vec![[0.0; 3], [0.0, 0.0, 0.02]],
+            prebuilt: 1,
+        };
+        env.reset_to(&layout, 0.02);
+        drive(&mut env, [0.0, 0.0, 0.113], 1.0, 20);
+        drive(&mut env, [0.0, 0.0, 0.113], -1.0, 10);
+        drive(&mut env, [0.0, 0.0, 0.3], -1.0, 10);
+        assert!(env.block(1)[2] > 0.15, "the gripped block rises: {:?}", env.block(1));
+        assert!(dist3(env.block(0), neighbour) < 1e-3, "the neighbour moved to {:?}", env.block(0));
     }
 
     #[test]

@@ -562,7 +562,7 @@ mod tests {
 
     /// Seed 7 of `stack-tower-2`, a fixed action pattern, 100 steps: the SHA-256 of every
     /// observation bit. A change here means the physics or the env changed; update it knowingly.
-    const GOLDEN_STACK: &str = "cadac311980bd83f8b25336a9acd12927257ccd67f8942e20c07c856234b9bc5";
+    const GOLDEN_STACK: &str = "658696f7108f23459da11b1a52fe1edd925183ea24dbaa0e7081f4c5442b7a5b";
 
     #[test]
     fn golden_digest() {
