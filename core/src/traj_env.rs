@@ -29,18 +29,29 @@ pub struct TrajConfig {
     /// reward and [`TrajectoryEnv::plan`] stay in world coordinates.
     #[serde(default)]
     pub goal_frame: bool,
+    /// With `goal_frame`, also hand the policy every height (`*_z`) relative to the goal's height
+    /// (not in the paper): a block coming down onto a tower taller than any in training then
+    /// closes in on height 0, as in training, and the table is what moves.
+    #[serde(default)]
+    pub goal_frame_z: bool,
 }
 
 impl Default for TrajConfig {
     fn default() -> Self {
-        Self { k: 2, prev_action: false, early_success: false, goal_frame: false }
+        Self { k: 2, prev_action: false, early_success: false, goal_frame: false, goal_frame_z: false }
     }
 }
 
 impl TrajConfig {
     /// The frames a policy of `model` reads, with episodes stopping at the first success (evaluation).
     pub fn for_policy(model: &ModelConfig) -> Self {
-        Self { k: model.k, prev_action: model.prev_action, early_success: true, goal_frame: model.goal_frame }
+        Self {
+            k: model.k,
+            prev_action: model.prev_action,
+            early_success: true,
+            goal_frame: model.goal_frame,
+            goal_frame_z: model.goal_frame && model.goal_frame_z,
+        }
     }
 }
 
@@ -53,6 +64,12 @@ pub struct PlaneAxes {
     pub obs: Vec<(usize, usize)>,
     /// The plan dimensions of the goal's x and y: the world part's first, else the agent's.
     pub goal: Option<[usize; 2]>,
+    /// The `*_z` dimensions of a high-level state.
+    pub plan_z: Vec<usize>,
+    /// The `*_z` dimensions of a low-level observation.
+    pub obs_z: Vec<usize>,
+    /// The plan dimension of the goal's height, chosen as for `goal`.
+    pub goal_z: Option<usize>,
 }
 
 impl PlaneAxes {
@@ -73,7 +90,29 @@ impl PlaneAxes {
         };
         let pick = |world| Some([first(0, world)?, first(1, world)?]);
         let goal = pick(true).or_else(|| pick(false));
-        Self { plan, obs: axes(&task.spec().observation_names), goal }
+        let heights = |names: &[&str]| -> Vec<usize> {
+            names.iter().enumerate().filter(|(_, n)| n.ends_with("_z")).map(|(i, _)| i).collect()
+        };
+        let plan_z = heights(&layout.names);
+        let goal_z = [true, false]
+            .into_iter()
+            .find_map(|world| plan_z.iter().copied().find(|&i| (i >= layout.agent_dims) == world));
+        Self {
+            plan,
+            obs: axes(&task.spec().observation_names),
+            goal,
+            plan_z,
+            obs_z: heights(&task.spec().observation_names),
+            goal_z,
+        }
+    }
+
+    /// The goal's height in `plan`'s last state (0 if there is none).
+    pub fn goal_height_of(&self, plan: &[Vec<f32>]) -> f32 {
+        match (self.goal_z, plan.last()) {
+            (Some(z), Some(last)) => last[z],
+            _ => 0.0,
+        }
     }
 
     /// The goal's table-plane position in `plan`'s last state (the origin if there is none).
@@ -270,8 +309,10 @@ impl TrajectoryEnv {
         self.policy_tokens = self.plan.tokens.clone();
         if self.cfg.goal_frame {
             let g = self.axes.goal_of(&self.plan.full);
+            let gz = if self.cfg.goal_frame_z { self.axes.goal_height_of(&self.plan.full) } else { 0.0 };
             for token in &mut self.policy_tokens {
                 self.axes.plan.iter().for_each(|&(i, a)| token[i] -= g[a]);
+                self.axes.plan_z.iter().for_each(|&i| token[i] -= gz);
             }
         }
         self.plan_version += 1;
@@ -306,8 +347,10 @@ impl TrajectoryEnv {
             let g = self.axes.goal_of(&self.plan.full);
             let fd = self.frame_dim();
             // Masked frames are padding the model never reads; they stay as they are.
+            let gz = if self.cfg.goal_frame_z { self.axes.goal_height_of(&self.plan.full) } else { 0.0 };
             for f in frames.chunks_mut(fd).skip(k - self.valid) {
                 self.axes.obs.iter().for_each(|&(i, a)| f[i] -= g[a]);
+                self.axes.obs_z.iter().for_each(|&i| f[i] -= gz);
             }
         }
         TrajObs {
@@ -410,7 +453,8 @@ mod tests {
 
     #[test]
     fn frames_shift_and_mask() {
-        let mut e = env(TrajConfig { k: 3, prev_action: true, early_success: false, goal_frame: false });
+        let mut e =
+            env(TrajConfig { k: 3, prev_action: true, early_success: false, goal_frame: false, goal_frame_z: false });
         let o = e.reset(1).unwrap();
         assert_eq!(e.frame_dim(), 6);
         assert_eq!(o.frame_mask, vec![false, false, true]);
@@ -493,6 +537,36 @@ mod tests {
                 assert!((wf[d] - moved - ff[d]).abs() < 1e-6, "frame {i} dim {d}");
             }
         }
+    }
+
+    #[test]
+    fn the_height_frame_moves_heights_by_the_goal_height() {
+        let cfg = TrajConfig { k: 2, goal_frame: true, ..TrajConfig::default() };
+        let make =
+            |z| TrajectoryEnv::new(task::make("stack-tower-3").unwrap(), TrajConfig { goal_frame_z: z, ..cfg.clone() });
+        let (mut plane, mut both) = (make(false), make(true));
+        let axes = PlaneAxes::of(both.task());
+        assert_eq!((axes.plan_z.clone(), axes.obs_z.len(), axes.goal_z), (vec![2, 5], 2, Some(5)));
+        let (a, b) = (plane.reset(4).unwrap(), both.reset(4).unwrap());
+        let gz = axes.goal_height_of(&plane.plan().full);
+        assert!((gz - 0.02).abs() < 1e-6, "the first block goes on the table: {gz}");
+        for (p, q) in plane.policy_tokens().iter().zip(both.policy_tokens()) {
+            assert!((p[2] - gz - q[2]).abs() < 1e-6 && (p[5] - gz - q[5]).abs() < 1e-6);
+            assert_eq!((p[0], p[3]), (q[0], q[3]), "the plane positions move as before");
+        }
+        let fd = plane.frame_dim();
+        let (fa, fb) = (&a.frames[fd..], &b.frames[fd..]);
+        for d in 0..fd {
+            let moved = if axes.obs_z.contains(&d) { gz } else { 0.0 };
+            assert!((fa[d] - moved - fb[d]).abs() < 1e-6, "dim {d}");
+        }
+        let model = crate::model::ModelConfig {
+            goal_frame_z: true,
+            ..crate::model::ModelConfig::box_pusher(crate::model::Arch::Gpt2)
+        };
+        assert!(model.validate().is_err_and(|e| e.contains("goal_frame_z")), "heights alone are refused");
+        assert!(!TrajConfig::for_policy(&model).goal_frame_z);
+        assert!(TrajConfig::for_policy(&crate::model::ModelConfig { goal_frame: true, ..model }).goal_frame_z);
     }
 
     #[test]

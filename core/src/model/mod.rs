@@ -69,6 +69,10 @@ pub struct ModelConfig {
     /// [`crate::traj_env::TrajConfig::goal_frame`]). Off in the reference and in old checkpoints.
     #[serde(default)]
     pub goal_frame: bool,
+    /// With `goal_frame`, read heights (`*_z`) relative to the goal's height too (not in the paper;
+    /// see [`crate::traj_env::TrajConfig::goal_frame_z`]). Off in old checkpoints.
+    #[serde(default)]
+    pub goal_frame_z: bool,
 }
 
 /// `x' = (x - shift) / scale` per dimension of the plan tokens and of the student frames.
@@ -134,6 +138,7 @@ impl ModelConfig {
             log_std_init: -0.5,
             input_norm: None,
             goal_frame: false,
+            goal_frame_z: false,
         }
     }
 
@@ -156,6 +161,7 @@ impl ModelConfig {
             log_std_init: -0.5,
             input_norm: None,
             goal_frame: false,
+            goal_frame_z: false,
         }
     }
 
@@ -195,6 +201,9 @@ impl ModelConfig {
         if self.goal_frame && matches!(self.model, Arch::Gc | Arch::Sgc) {
             // Their flat input is not a plan and frames, and it already holds the goal.
             return Err("model.goal_frame needs a model that reads plan tokens and frames (gpt2, lstm)".into());
+        }
+        if self.goal_frame_z && !self.goal_frame {
+            return Err("model.goal_frame_z moves heights on top of model.goal_frame, which is off".into());
         }
         Ok(())
     }
