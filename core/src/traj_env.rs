@@ -308,8 +308,7 @@ impl TrajectoryEnv {
         self.plan = ProcessedPlan::new(raw, &info.layout, &self.plan_cfg)?;
         self.policy_tokens = self.plan.tokens.clone();
         if self.cfg.goal_frame {
-            let g = self.axes.goal_of(&self.plan.full);
-            let gz = if self.cfg.goal_frame_z { self.axes.goal_height_of(&self.plan.full) } else { 0.0 };
+            let (g, gz) = self.goal_origin();
             for token in &mut self.policy_tokens {
                 self.axes.plan.iter().for_each(|&(i, a)| token[i] -= g[a]);
                 self.axes.plan_z.iter().for_each(|&i| token[i] -= gz);
@@ -330,6 +329,13 @@ impl TrajectoryEnv {
         Ok(())
     }
 
+    /// Where the goal frame puts the origin: the goal's table-plane position, and its height when
+    /// heights move too (else 0).
+    fn goal_origin(&self) -> ([f32; 2], f32) {
+        let gz = if self.cfg.goal_frame_z { self.axes.goal_height_of(&self.plan.full) } else { 0.0 };
+        (self.axes.goal_of(&self.plan.full), gz)
+    }
+
     fn push_frame(&mut self) {
         let fd = self.frame_dim();
         self.frames.copy_within(fd.., 0);
@@ -344,10 +350,9 @@ impl TrajectoryEnv {
         let k = self.cfg.k;
         let mut frames = self.frames.clone();
         if self.cfg.goal_frame {
-            let g = self.axes.goal_of(&self.plan.full);
+            let (g, gz) = self.goal_origin();
             let fd = self.frame_dim();
             // Masked frames are padding the model never reads; they stay as they are.
-            let gz = if self.cfg.goal_frame_z { self.axes.goal_height_of(&self.plan.full) } else { 0.0 };
             for f in frames.chunks_mut(fd).skip(k - self.valid) {
                 self.axes.obs.iter().for_each(|&(i, a)| f[i] -= g[a]);
                 self.axes.obs_z.iter().for_each(|&i| f[i] -= gz);
