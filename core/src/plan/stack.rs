@@ -38,11 +38,22 @@ impl Heights {
         Self { travel: 0.35, above_block: 0.25 + dh, grasp: 0.093, above_goal: 0.05 + dg, release: 0.096 }
     }
 
-    /// The test plans' heights (the reference's fixed `Δh = Δg = 0.2`, tower release offset).
-    pub fn test() -> Self {
-        Self { travel: 0.35, above_block: 0.45, grasp: 0.093, above_goal: 0.25, release: 0.096 }
+    /// The test plans' heights: the reference's fixed `Δh = Δg = 0.2`, with the release moved by
+    /// `release_offset` (the reference's `release_dist`: [`TOWER_RELEASE`], [`PYRAMID_RELEASE`]).
+    pub fn test(release_offset: f32) -> Self {
+        Self { travel: 0.35, above_block: 0.45, grasp: 0.093, above_goal: 0.25, release: 0.096 + release_offset }
     }
 }
+
+/// A tower's test plans release 2 cm lower than training's, pressing the block onto the one
+/// below (the reference's `release_dist` for towers). Measured with `stack-gpt2-clone-wide`:
+/// tower-4 72.7% → 83.6%, tower-5 5.5% → 10.2% (128 episodes, seeds 0..128).
+pub const TOWER_RELEASE: f32 = -0.02;
+
+/// Pyramids and custom layouts release where training does. The reference's +0.05 for pyramids
+/// measured worse here (pyramid-4 38.3% → 26.6% with `stack-gpt2-clone-wide`), as did the
+/// tower's −0.02 (30.5%): pressing down shoves a neighbour, a drop lands askew.
+pub const PYRAMID_RELEASE: f32 = 0.0;
 
 /// One pick-and-place from the current state: hand up to travel height, over the block,
 /// down to grasp, up, over the goal, down to release, up, and back home.
@@ -79,7 +90,7 @@ mod tests {
     fn a_pick_place_ends_home_with_the_block_on_its_goal() {
         let goal = [0.07, 0.05, 0.06];
         let home = [-0.1, 0.0, 0.25];
-        let p = pick_place([-0.05, 0.02, 0.3], [0.0, -0.1, 0.02], goal, home, &Heights::test());
+        let p = pick_place([-0.05, 0.02, 0.3], [0.0, -0.1, 0.02], goal, home, &Heights::test(TOWER_RELEASE));
         let last = p.last().unwrap();
         assert_eq!(&last[..3], &home);
         assert_eq!(&last[3..], &goal);

@@ -51,6 +51,12 @@ pub struct WarmStartConfig {
     /// table, not a maze's walls); the label, a function of relative positions, stays.
     #[serde(default)]
     pub shift_xy: f32,
+    /// If > 0, each cloning sample's scene is raised by a random `dz`, uniform in `±shift_z` m:
+    /// every plan and observation dimension named `*_z` (not in the paper). The table moves with
+    /// it, so no absolute height tells the clone when to stop lowering or closing; only heights
+    /// relative to the block and to the plan do, and those are what a taller tower keeps.
+    #[serde(default)]
+    pub shift_z: f32,
     /// Roll every episode to its time limit, as the reference's training episodes do, instead
     /// of ending it at the first success. The clone then also learns what follows success: going
     /// home, which the next part of a multi-block build waits for. Off keeps the shipped runs'
@@ -70,6 +76,9 @@ impl WarmStartConfig {
         }
         if !self.shift_xy.is_finite() || self.shift_xy < 0.0 {
             return Err("warm_start.shift_xy must be a finite number >= 0".into());
+        }
+        if !self.shift_z.is_finite() || self.shift_z < 0.0 {
+            return Err("warm_start.shift_z must be a finite number >= 0".into());
         }
         if self.final_lr.is_some_and(|f| !f.is_finite() || f <= 0.0 || f > self.lr) {
             return Err("warm_start.final_lr must be a finite number in (0, warm_start.lr]".into());
@@ -244,7 +253,8 @@ impl Trainer {
         let total = buf.plan_id.len();
         let batch = ws.batch.min(total);
         let mut order = plan_chunked_order(&buf.plan_id, rng);
-        let axes = if ws.shift_xy > 0.0 { Some(ShiftAxes::of_task(&self.cfg.task, &m)?) } else { None };
+        let shifts = ws.shift_xy > 0.0 || ws.shift_z > 0.0;
+        let axes = if shifts { Some(ShiftAxes::of_task(&self.cfg.task, &m)?) } else { None };
         let mut cursor = 0;
         let tail = (ws.steps / 10).max(1);
         let mut sq = vec![0.0f64; m.act_dim];
@@ -258,7 +268,7 @@ impl Trainer {
             cursor += batch;
             let mb = match &axes {
                 Some(axes) => {
-                    let (sub, sub_plans) = axes.shifted(buf, idx, plans, &m, ws.shift_xy, rng);
+                    let (sub, sub_plans) = axes.shifted(buf, idx, plans, &m, [ws.shift_xy, ws.shift_z], rng);
                     sub.minibatch(&(0..idx.len()).collect::<Vec<_>>(), &sub_plans, &m, &self.device)
                 }
                 None => buf.minibatch(idx, plans, &m, &self.device),
@@ -283,42 +293,53 @@ impl Trainer {
     }
 }
 
-/// Which input dimensions `warm_start.shift_xy` moves: `(dim, axis)` with axis 0 = x, 1 = y.
+/// Which input dimensions `warm_start.shift_xy` moves (`(dim, axis)` with axis 0 = x, 1 = y), and
+/// which `warm_start.shift_z` moves.
 struct ShiftAxes {
     plan: Vec<(usize, usize)>,
     frame: Vec<(usize, usize)>,
+    plan_z: Vec<usize>,
+    frame_z: Vec<usize>,
 }
 
 impl ShiftAxes {
     /// The table-plane dimensions ([`PlaneAxes`]) of the task's plan and observation layouts.
     fn of_task(task_id: &str, m: &crate::model::ModelConfig) -> Result<Self, String> {
         let t = task::make(task_id).map_err(|e| e.to_string())?;
-        let PlaneAxes { plan, obs: frame, .. } = PlaneAxes::of(t.as_ref());
-        if plan.iter().any(|&(i, _)| i >= m.plan_dim) || frame.iter().any(|&(i, _)| i >= m.frame_dim()) {
+        let PlaneAxes { plan, obs: frame, plan_z, obs_z: frame_z, .. } = PlaneAxes::of(t.as_ref());
+        let fits = plan.iter().all(|&(i, _)| i < m.plan_dim)
+            && frame.iter().all(|&(i, _)| i < m.frame_dim())
+            && plan_z.iter().all(|&i| i < m.plan_dim)
+            && frame_z.iter().all(|&i| i < m.frame_dim());
+        if !fits {
             return Err(format!("{task_id}'s layouts do not fit the model's input sizes"));
         }
-        Ok(Self { plan, frame })
+        Ok(Self { plan, frame, plan_z, frame_z })
     }
 
     /// The samples `idx`, in order, each plan copy and its samples' frames moved by one random
-    /// shift (a plan that appears in two chunks of the batch gets two shifts, as two copies).
+    /// shift (a plan that appears in two chunks of the batch gets two shifts, as two copies):
+    /// `(dx, dy)` within `±max[0]`, `dz` within `±max[1]`; a zero bound draws nothing.
     fn shifted(
         &self,
         buf: &Buffer,
         idx: &[usize],
         plans: &[Vec<Vec<f32>>],
         m: &crate::model::ModelConfig,
-        max: f32,
+        max: [f32; 2],
         rng: &mut crate::Rng,
     ) -> (Buffer, Vec<Vec<Vec<f32>>>) {
         let (fd, k) = (m.frame_dim(), m.k);
         let mut out = Buffer::default();
         let mut out_plans: Vec<Vec<Vec<f32>>> = Vec::new();
         for chunk in idx.chunk_by(|a, b| buf.plan_id[*a] == buf.plan_id[*b]) {
-            let d = [rng.random_range(-max..=max), rng.random_range(-max..=max)];
+            let mut draw = |m: f32| if m > 0.0 { rng.random_range(-m..=m) } else { 0.0 };
+            let d = [draw(max[0]), draw(max[0])];
+            let dz = draw(max[1]);
             let mut plan = plans[buf.plan_id[chunk[0]]].clone();
             for token in &mut plan {
                 self.plan.iter().for_each(|&(i, a)| token[i] += d[a]);
+                self.plan_z.iter().for_each(|&i| token[i] += dz);
             }
             out_plans.push(plan);
             for &s in chunk {
@@ -327,6 +348,7 @@ impl ShiftAxes {
                     // Masked frames are padding the model never reads; leave them as they are.
                     if *mask {
                         self.frame.iter().for_each(|&(i, a)| f[i] += d[a]);
+                        self.frame_z.iter().for_each(|&i| f[i] += dz);
                     }
                 }
                 out.frames.extend(frames);
@@ -377,6 +399,7 @@ mod tests {
             final_lr: None,
             first_round: 0,
             shift_xy: 0.0,
+            shift_z: 0.0,
             full_episodes: false,
         }
     }
@@ -460,7 +483,7 @@ mod tests {
             plan_id: vec![0, 0, 1],
             ..Buffer::default()
         };
-        let (out, out_plans) = axes.shifted(&buf, &[1, 0, 2], &plans, &m, 0.1, &mut crate::rng(3));
+        let (out, out_plans) = axes.shifted(&buf, &[1, 0, 2], &plans, &m, [0.1, 0.0], &mut crate::rng(3));
         assert_eq!(out_plans.len(), 2, "one copy per run of a plan");
         assert_eq!(out.plan_id, vec![0, 0, 1]);
         assert_eq!(out.actions, [&buf.actions[2..4], &buf.actions[..2], &buf.actions[4..]].concat(), "labels stay");
@@ -476,6 +499,40 @@ mod tests {
         assert!((out.frames[12] - (4.0 + d[0])).abs() < 1e-6 && (out.frames[13] - (5.0 + d[1])).abs() < 1e-6);
         let e = out_plans[1][0][0] - 1.0;
         assert!((out.frames[16] - (16.0 + e)).abs() < 1e-6 && e != d[0], "the other plan has its own shift");
+    }
+
+    #[test]
+    fn a_height_shift_raises_the_heights_of_plan_and_frames_together() {
+        let m = ModelConfig { plan_dim: 6, obs_dim: 17, act_dim: 4, k: 2, ..ModelConfig::box_pusher(Arch::Gpt2) };
+        let axes = ShiftAxes::of_task("stack-train", &m).unwrap();
+        assert_eq!((axes.plan_z.clone(), axes.frame_z.clone()), (vec![2, 5], vec![2, 12]), "hand and block heights");
+        let plans = vec![vec![vec![0.0; 6]; 3]];
+        let buf = Buffer {
+            frames: (0..2 * 17).map(|v| v as f32).collect(),
+            mask: vec![false, true],
+            actions: vec![0.1; 4],
+            plan_id: vec![0],
+            ..Buffer::default()
+        };
+        let (out, out_plans) = axes.shifted(&buf, &[0], &plans, &m, [0.0, 0.12], &mut crate::rng(5));
+        let dz = out_plans[0][0][2];
+        assert!(dz != 0.0 && dz.abs() <= 0.12, "{dz}");
+        assert!(out_plans[0].iter().all(|t| t == &vec![0.0, 0.0, dz, 0.0, 0.0, dz]), "plane positions stay");
+        assert_eq!(&out.frames[..17], &buf.frames[..17], "padding stays");
+        for (i, (a, b)) in out.frames[17..].iter().zip(&buf.frames[17..]).enumerate() {
+            let want = if i == 2 || i == 12 { b + dz } else { *b };
+            assert!((a - want).abs() < 1e-6, "dim {i}: {a} vs {want}");
+        }
+        let framed_z = ModelConfig { goal_frame: true, goal_frame_z: true, ..m.clone() };
+        let cfg = TrainConfig {
+            task: "stack-train".into(),
+            seed: 1,
+            model: framed_z,
+            ppo: PpoConfig::default(),
+            warm_start: Some(WarmStartConfig { shift_z: 0.1, ..tiny() }),
+            validation: Default::default(),
+        };
+        assert!(cfg.validate().is_err_and(|e| e.contains("shift_z")), "the height frame pins the goal at 0");
     }
 
     #[test]
@@ -508,6 +565,8 @@ mod tests {
         assert!(ws.validate().unwrap_err().contains("warm_start.final_lr"));
         let ws = WarmStartConfig { final_lr: None, shift_xy: -0.1, ..ws };
         assert!(ws.validate().unwrap_err().contains("warm_start.shift_xy"));
+        let ws = WarmStartConfig { shift_xy: 0.0, shift_z: f32::NAN, ..ws };
+        assert!(ws.validate().unwrap_err().contains("warm_start.shift_z"));
     }
 
     #[test]

@@ -159,6 +159,13 @@ impl TrainConfig {
                 // The goal frame already puts every goal at the origin; a shift would move it off.
                 return Err("warm_start.shift_xy and model.goal_frame exclude each other".into());
             }
+            if ws.shift_z > 0.0 && matches!(self.model.model, Arch::Gc | Arch::Sgc) {
+                return Err("warm_start.shift_z needs a model that reads plan tokens and frames (gpt2, lstm)".into());
+            }
+            if ws.shift_z > 0.0 && self.model.goal_frame_z {
+                // The height frame already puts every goal at height 0; a shift would move it off.
+                return Err("warm_start.shift_z and model.goal_frame_z exclude each other".into());
+            }
         }
         let v = &self.validation;
         if v.every > 0 && (v.episodes == 0 || v.seed.saturating_add(v.episodes as u64) > TRAIN_SEED_BASE) {

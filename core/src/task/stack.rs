@@ -8,7 +8,7 @@ use super::{TaskEnv, TaskInfo};
 use crate::controller::{Controller, StackOracle};
 use crate::env::stack::{Stack, StackConfig, StackLayout, dist3};
 use crate::env::{Env, EnvError, EnvSpec, Intervention, StepResult, TimeLimit};
-use crate::plan::stack::{self as stack_plan, Heights};
+use crate::plan::stack::{self as stack_plan, Heights, PYRAMID_RELEASE, TOWER_RELEASE};
 use crate::plan::{PlanConfig, PlanError};
 use crate::reward::RewardConfig;
 
@@ -156,7 +156,7 @@ impl StackTask {
             env: TimeLimit::new(Stack::new(cfg), max_steps),
             info,
             build,
-            heights: Heights::test(),
+            heights: Heights::test(PYRAMID_RELEASE),
             home: HOME,
             knocks: Vec::new(),
             knocks_wanted: 0,
@@ -246,7 +246,8 @@ impl StackTask {
                         }
                     })
                     .collect();
-                self.heights = Heights::test();
+                let release = if matches!(build, Build::Tower(_)) { TOWER_RELEASE } else { PYRAMID_RELEASE };
+                self.heights = Heights::test(release);
                 self.home = HOME;
                 StackLayout { hand: HOME, goals, spawns, prebuilt: 0 }
             }
@@ -435,6 +436,26 @@ mod tests {
         assert!(check_layout(&[]) == Err(LayoutError::Empty));
     }
 
+    /// A tower's plan releases its block 2 cm lower than a pyramid's (the reference's
+    /// `release_dist`); a pyramid's releases where training does.
+    #[test]
+    fn tower_plans_press_the_block_down_at_release() {
+        let release = |build: Build| {
+            let mut t = StackTask::new(build);
+            t.reset(2);
+            let goal = t.env().layout().goals[0];
+            let plan = t.plan(0).unwrap();
+            // The release waypoint is the lowest the hand goes over the goal with the block on it.
+            plan.iter()
+                .filter(|s| dist3([s[3], s[4], s[5]], goal) < 1e-6 && (s[0] - goal[0]).abs() < 1e-6)
+                .map(|s| s[2] - goal[2])
+                .fold(f32::INFINITY, f32::min)
+        };
+        assert!((release(Build::Tower(4)) - 0.076).abs() < 1e-6);
+        assert!((release(Build::Pyramid(3)) - 0.096).abs() < 1e-6);
+        assert!((release(Build::Custom(vec![[0.07, 0.05, 0.02]])) - 0.096).abs() < 1e-6);
+    }
+
     /// stack-train-home draws the rest pose per episode: every plan ends there and the hand starts
     /// near it. stack-train keeps the fixed one.
     #[test]
@@ -472,7 +493,7 @@ mod tests {
             assert!((0.05..=0.29).contains(&wide.heights.above_goal));
             highest = highest.max(wide.heights.above_goal);
         }
-        assert!(highest > Heights::test().above_goal, "{highest}");
+        assert!(highest > Heights::test(TOWER_RELEASE).above_goal, "{highest}");
         assert!(oracle_rate("stack-train-wide", 8) >= 0.9);
     }
 
