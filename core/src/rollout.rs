@@ -24,8 +24,8 @@ pub struct EpisodeOptions {
     /// Re-plan from the current state when the plan's last state is matched without success,
     /// or after `replan_after` steps on one plan.
     pub replan: bool,
-    /// Steps on one plan before a forced re-plan (when `replan` is on).
-    pub replan_after: usize,
+    /// Steps on one plan before a forced re-plan (when `replan` is on); `None` keeps the task's.
+    pub replan_after: Option<usize>,
     /// Most plans per episode, the first included.
     pub max_plans: usize,
     /// Episode length; `None` keeps the task's.
@@ -43,7 +43,7 @@ impl Default for EpisodeOptions {
         Self {
             stop_on_success: true,
             replan: false,
-            replan_after: 100,
+            replan_after: None,
             max_plans: 1,
             max_steps: None,
             stride: None,
@@ -149,6 +149,7 @@ pub fn run_episode(
         return Err(RolloutError::Unsupported(format!("{} has no scripted interventions", env.task().info().id)));
     }
     let mut obs = env.reset(seed)?;
+    let replan_after = opts.replan_after.unwrap_or(env.task().info().replan_after);
     let mut digest = EpisodeDigest::new(&obs.obs);
     let (mut ret, mut steps, mut since_plan) = (0.0f32, 0usize, 0usize);
     let success = loop {
@@ -164,7 +165,7 @@ pub fn run_episode(
             break r.info.success;
         }
         let stuck = (env.plan_done() || env.plan_stale()) && !r.info.success;
-        if opts.replan && env.plans_made() < opts.max_plans && (stuck || since_plan >= opts.replan_after) {
+        if opts.replan && env.plans_made() < opts.max_plans && (stuck || since_plan >= replan_after) {
             obs = env.replan(seed as usize % 4)?;
             since_plan = 0;
         }
@@ -307,6 +308,25 @@ mod tests {
             run_episode(&mut env, c.as_mut(), 7, &EpisodeOptions::default()).unwrap()
         };
         assert_eq!(run(), run());
+    }
+
+    /// A hand that holds still never finishes its plan, so only the timeout re-plans: the task's
+    /// (Block Stacking: 200 steps) unless the options name another.
+    #[test]
+    fn the_forced_re_plan_waits_for_the_task_s_timeout() {
+        struct Still;
+        impl Controller for Still {
+            fn act(&mut self, _: &TrajectoryEnv, _: &crate::traj_env::TrajObs) -> Vec<f32> {
+                vec![0.0, 0.0, 0.0, 1.0]
+            }
+        }
+        let plans = |replan_after: Option<usize>| {
+            let mut env = TrajectoryEnv::new(task::make("stack-tower-2").unwrap(), TrajConfig::default());
+            let opts = EpisodeOptions { replan: true, max_plans: 8, replan_after, ..Default::default() };
+            run_episode(&mut env, &mut Still, 1, &opts).unwrap().plans
+        };
+        assert_eq!(plans(None), 2, "one forced re-plan in 300 steps");
+        assert_eq!(plans(Some(100)), 3);
     }
 
     #[test]

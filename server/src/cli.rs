@@ -150,9 +150,10 @@ struct EpisodeArgs {
     /// Most plans per episode (with --replan).
     #[arg(long, default_value_t = 4)]
     max_plans: usize,
-    /// Steps on one plan before a forced re-plan (with --replan).
-    #[arg(long, default_value_t = 100)]
-    replan_after: usize,
+    /// Steps on one plan before a forced re-plan (with --replan); defaults to the task's
+    /// (100; Block Stacking 200).
+    #[arg(long)]
+    replan_after: Option<usize>,
     /// Episode length (defaults to the task's).
     #[arg(long)]
     max_steps: Option<usize>,

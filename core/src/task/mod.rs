@@ -32,6 +32,8 @@ pub struct TaskInfo {
     pub sub_goal_ahead: usize,
     /// Dimension of the task goal given to the GC baseline.
     pub goal_dim: usize,
+    /// Steps on one plan before `tr2 eval --replan` forces a new one, unless told otherwise.
+    pub replan_after: usize,
 }
 
 /// A low-level env that also knows its abstract side. Object-safe.
@@ -211,6 +213,7 @@ impl BoxPusherTask {
                 task_weight: 0.1,
             },
             sub_goal_ahead: 15,
+            replan_after: 100,
             goal_dim: 2,
         };
         Self { env: TimeLimit::new(BoxPusher::new(cfg), 200), info }
@@ -339,6 +342,7 @@ impl CouchTask {
                 task_weight: 0.5,
             },
             sub_goal_ahead: 5,
+            replan_after: 100,
             goal_dim: 2,
         };
         Self { env: TimeLimit::new(CouchMoving::new(cfg), max_steps), info }

@@ -19,6 +19,12 @@ pub const MAX_BLOCKS: usize = 16;
 /// Control steps allowed per block in the test builds.
 pub const STEPS_PER_BLOCK: usize = 150;
 
+/// Steps on one part's plan before `tr2 eval --replan` forces a new one. A pick-and-place at the
+/// test heights takes 85–130 steps, so the generic 100 cut into parts still under way: with
+/// `stack-gpt2-clone-wide` on tower-4 with 4 knocks and re-planning, 46.9% at 100 and 64.1% at 200
+/// (128 episodes, seeds 0..128).
+pub const REPLAN_AFTER: usize = 200;
+
 /// What is to be built.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Build {
@@ -150,6 +156,7 @@ impl StackTask {
                 task_weight: 0.2,
             },
             sub_goal_ahead: 10,
+            replan_after: REPLAN_AFTER,
             goal_dim: 3,
         };
         Self {
