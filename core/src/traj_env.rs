@@ -146,8 +146,8 @@ pub struct TrajectoryEnv {
     plan: ProcessedPlan,
     plan_version: u64,
     plans_made: usize,
-    /// The task's part when the plan was made (see [`TaskEnv::part`]).
-    planned_part: usize,
+    /// The task's part and knock count when the plan was made (see [`TaskEnv::part`]).
+    planned_part: (usize, usize),
     matcher: MatchState,
     /// Consecutive steps on which no plan state matched.
     unmatched: usize,
@@ -180,7 +180,7 @@ impl TrajectoryEnv {
             plan: placeholder,
             plan_version: 0,
             plans_made: 0,
-            planned_part: 0,
+            planned_part: (0, 0),
             matcher: MatchState::default(),
             unmatched: 0,
             frames: vec![0.0; k * frame_dim],
@@ -316,7 +316,7 @@ impl TrajectoryEnv {
         }
         self.plan_version += 1;
         self.plans_made += usize::from(counts);
-        self.planned_part = self.task.part();
+        self.planned_part = (self.task.part(), self.task.knocks_done());
         self.matcher = MatchState::default();
         self.unmatched = 0;
         // Matching runs on reset too, so the first step's progress is measured from here.
@@ -419,10 +419,10 @@ impl TrajectoryEnv {
         PlanTokens::new(&self.policy_tokens, self.task.info().plan.max_len)
     }
 
-    /// Whether the task moved to another part than the plan was made for (a block knocked off
-    /// the tower becomes the current one again): a re-plan trigger.
+    /// Whether the task moved to another part than the plan was made for, or a scripted knock
+    /// undid what the plan built (the reference re-plans there): a re-plan trigger.
     pub fn plan_stale(&self) -> bool {
-        self.task.part() != self.planned_part
+        (self.task.part(), self.task.knocks_done()) != self.planned_part
     }
 
     /// Whether the last plan state was matched on the last step (a re-plan trigger).

@@ -115,8 +115,18 @@ impl Controller for StackOracle {
                 }
             }
         } else if dist3(block, goal) < 0.02 {
-            // Placed: let the fingers open fully before the hand leaves, then go home.
-            if settling { (hand, true) } else { (via_safe_height(hand, home, safe), true) }
+            // Placed: let the fingers open fully before the hand leaves, then go home. Near home,
+            // and clear of the placed block, straight there: a label that climbs back to the safe
+            // height whenever the hand drifts past AIM teaches a clone to hover above home, and the
+            // next block waits for the hand to arrive.
+            let clear_of_block = dxy(hand, goal) > NEAR || hand[2] > goal[2] + DROP + CLEAR;
+            if settling {
+                (hand, true)
+            } else if dxy(hand, home) < NEAR && clear_of_block {
+                (home, true)
+            } else {
+                (via_safe_height(hand, home, safe), true)
+            }
         } else {
             let above = [block[0], block[1], block[2] + DROP];
             let off = dxy(hand, above);
@@ -199,6 +209,24 @@ mod tests {
         let a = StackOracle.act(&env, &obs);
         assert!(a[3] < 0.0, "still held: {a:?}");
         assert!(a[2] > 0.0 && a[2] * REACH < LIFT, "rises only clear of the neighbours: {a:?}");
+    }
+
+    /// Home again after a placement, a hand 2 cm off and 8 cm above home is sent straight there,
+    /// not back up to the safe height (which teaches a clone to hover above home).
+    #[test]
+    fn a_hand_near_home_goes_straight_home() {
+        let mut env = TrajectoryEnv::new(crate::task::make("stack-tower-4").unwrap(), Default::default());
+        let mut obs = env.reset(1).unwrap();
+        let end = env.plan().full.last().unwrap().clone();
+        let (home, goal) = ([end[0], end[1], end[2]], [end[3], end[4], end[5]]);
+        let o = &mut obs.obs;
+        o[..3].copy_from_slice(&[home[0] + 0.02, home[1], home[2] + 0.08]);
+        o[3..6].fill(0.0);
+        o[6..10].copy_from_slice(&[0.04, 0.04, 0.0, 0.0]);
+        o[10..13].copy_from_slice(&goal);
+        let a = StackOracle.act(&env, &obs);
+        assert!(a[3] > 0.0, "open: {a:?}");
+        assert!(a[0] < 0.0 && a[2] < 0.0, "across and down toward home: {a:?}");
     }
 
     /// A clone of the oracle drifts a little sideways on every step; the oracle's labels along such

@@ -79,6 +79,11 @@ pub trait TaskEnv: Env {
     fn part(&self) -> usize {
         0
     }
+    /// Scripted interventions carried out so far in this episode; a plan made before the latest
+    /// one is stale. Always 0 for tasks without them.
+    fn knocks_done(&self) -> usize {
+        0
+    }
     /// Schedules `k` scripted interventions per episode from the next reset on; returns whether
     /// the task has any (Block Stacking knocks placed blocks off).
     fn set_interventions(&mut self, _k: usize) -> bool {

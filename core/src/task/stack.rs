@@ -98,6 +98,7 @@ pub struct StackTask {
     /// Block indices to knock back to the spawn area right after they are placed.
     knocks: Vec<usize>,
     knocks_wanted: usize,
+    knocks_done: usize,
     rng: crate::Rng,
 }
 
@@ -167,6 +168,7 @@ impl StackTask {
             home: HOME,
             knocks: Vec::new(),
             knocks_wanted: 0,
+            knocks_done: 0,
             rng: crate::rng(0),
         }
     }
@@ -282,6 +284,7 @@ impl Env for StackTask {
             .collect();
         knocks.sort_unstable();
         self.knocks = knocks;
+        self.knocks_done = 0;
         let tolerance = self.tolerance();
         self.env.inner_mut().set_next_layout(layout, tolerance);
         self.env.reset(seed)
@@ -376,6 +379,7 @@ impl TaskEnv for StackTask {
         if self.knocks.first() == Some(&c) && e.at_goal(c) {
             // The reference's intervention: the block just placed goes back to the spawn area.
             self.knocks.remove(0);
+            self.knocks_done += 1;
             let at = [
                 -0.02 + 0.04 * self.rng.random_range(0.0..1.0f32),
                 -0.11 + 0.04 * self.rng.random_range(0.0..1.0f32),
@@ -388,6 +392,9 @@ impl TaskEnv for StackTask {
     }
     fn part(&self) -> usize {
         self.env().current()
+    }
+    fn knocks_done(&self) -> usize {
+        self.knocks_done
     }
     /// Knocks `k` placed blocks back to the spawn area per episode, each right after it is placed
     /// (the reference's interventions; which blocks is drawn from the episode seed, among all but
