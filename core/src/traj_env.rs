@@ -122,6 +122,18 @@ impl PlaneAxes {
             _ => [0.0, 0.0],
         }
     }
+
+    /// Moves a high-level state by `d` on the plane and by `dz` in height.
+    pub fn move_state(&self, state: &mut [f32], d: [f32; 2], dz: f32) {
+        self.plan.iter().for_each(|&(i, a)| state[i] += d[a]);
+        self.plan_z.iter().for_each(|&i| state[i] += dz);
+    }
+
+    /// Moves a low-level observation (or a frame, which starts with one) by `d` and `dz`.
+    pub fn move_obs(&self, obs: &mut [f32], d: [f32; 2], dz: f32) {
+        self.obs.iter().for_each(|&(i, a)| obs[i] += d[a]);
+        self.obs_z.iter().for_each(|&i| obs[i] += dz);
+    }
 }
 
 /// What the policy reads at one step, besides the plan tokens.
@@ -147,7 +159,7 @@ pub struct TrajectoryEnv {
     plan_version: u64,
     plans_made: usize,
     /// The task's part and knock count when the plan was made (see [`TaskEnv::part`]).
-    planned_part: (usize, usize),
+    planned_for: (usize, usize),
     matcher: MatchState,
     /// Consecutive steps on which no plan state matched.
     unmatched: usize,
@@ -180,7 +192,7 @@ impl TrajectoryEnv {
             plan: placeholder,
             plan_version: 0,
             plans_made: 0,
-            planned_part: (0, 0),
+            planned_for: (0, 0),
             matcher: MatchState::default(),
             unmatched: 0,
             frames: vec![0.0; k * frame_dim],
@@ -310,13 +322,12 @@ impl TrajectoryEnv {
         if self.cfg.goal_frame {
             let (g, gz) = self.goal_origin();
             for token in &mut self.policy_tokens {
-                self.axes.plan.iter().for_each(|&(i, a)| token[i] -= g[a]);
-                self.axes.plan_z.iter().for_each(|&i| token[i] -= gz);
+                self.axes.move_state(token, [-g[0], -g[1]], -gz);
             }
         }
         self.plan_version += 1;
         self.plans_made += usize::from(counts);
-        self.planned_part = (self.task.part(), self.task.knocks_done());
+        self.planned_for = (self.task.part(), self.task.knocks_done());
         self.matcher = MatchState::default();
         self.unmatched = 0;
         // Matching runs on reset too, so the first step's progress is measured from here.
@@ -354,8 +365,7 @@ impl TrajectoryEnv {
             let fd = self.frame_dim();
             // Masked frames are padding the model never reads; they stay as they are.
             for f in frames.chunks_mut(fd).skip(k - self.valid) {
-                self.axes.obs.iter().for_each(|&(i, a)| f[i] -= g[a]);
-                self.axes.obs_z.iter().for_each(|&i| f[i] -= gz);
+                self.axes.move_obs(f, [-g[0], -g[1]], -gz);
             }
         }
         TrajObs {
@@ -422,7 +432,7 @@ impl TrajectoryEnv {
     /// Whether the task moved to another part than the plan was made for, or a scripted knock
     /// undid what the plan built (the reference re-plans there): a re-plan trigger.
     pub fn plan_stale(&self) -> bool {
-        (self.task.part(), self.task.knocks_done()) != self.planned_part
+        (self.task.part(), self.task.knocks_done()) != self.planned_for
     }
 
     /// Whether the last plan state was matched on the last step (a re-plan trigger).

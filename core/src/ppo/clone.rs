@@ -293,28 +293,25 @@ impl Trainer {
     }
 }
 
-/// Which input dimensions `warm_start.shift_xy` moves (`(dim, axis)` with axis 0 = x, 1 = y), and
-/// which `warm_start.shift_z` moves.
+/// The input dimensions `warm_start.shift_xy` and `shift_z` move: the task's [`PlaneAxes`],
+/// checked against the model's input sizes.
 struct ShiftAxes {
-    plan: Vec<(usize, usize)>,
-    frame: Vec<(usize, usize)>,
-    plan_z: Vec<usize>,
-    frame_z: Vec<usize>,
+    plane: PlaneAxes,
 }
 
 impl ShiftAxes {
-    /// The table-plane dimensions ([`PlaneAxes`]) of the task's plan and observation layouts.
+    /// The plane and height dimensions of the task's plan and observation layouts.
     fn of_task(task_id: &str, m: &crate::model::ModelConfig) -> Result<Self, String> {
         let t = task::make(task_id).map_err(|e| e.to_string())?;
-        let PlaneAxes { plan, obs: frame, plan_z, obs_z: frame_z, .. } = PlaneAxes::of(t.as_ref());
-        let fits = plan.iter().all(|&(i, _)| i < m.plan_dim)
-            && frame.iter().all(|&(i, _)| i < m.frame_dim())
-            && plan_z.iter().all(|&i| i < m.plan_dim)
-            && frame_z.iter().all(|&i| i < m.frame_dim());
+        let plane = PlaneAxes::of(t.as_ref());
+        let fits = plane.plan.iter().all(|&(i, _)| i < m.plan_dim)
+            && plane.obs.iter().all(|&(i, _)| i < m.frame_dim())
+            && plane.plan_z.iter().all(|&i| i < m.plan_dim)
+            && plane.obs_z.iter().all(|&i| i < m.frame_dim());
         if !fits {
             return Err(format!("{task_id}'s layouts do not fit the model's input sizes"));
         }
-        Ok(Self { plan, frame, plan_z, frame_z })
+        Ok(Self { plane })
     }
 
     /// The samples `idx`, in order, each plan copy and its samples' frames moved by one random
@@ -338,8 +335,7 @@ impl ShiftAxes {
             let dz = draw(max[1]);
             let mut plan = plans[buf.plan_id[chunk[0]]].clone();
             for token in &mut plan {
-                self.plan.iter().for_each(|&(i, a)| token[i] += d[a]);
-                self.plan_z.iter().for_each(|&i| token[i] += dz);
+                self.plane.move_state(token, d, dz);
             }
             out_plans.push(plan);
             for &s in chunk {
@@ -347,8 +343,7 @@ impl ShiftAxes {
                 for (f, mask) in frames.chunks_mut(fd).zip(&buf.mask[s * k..(s + 1) * k]) {
                     // Masked frames are padding the model never reads; leave them as they are.
                     if *mask {
-                        self.frame.iter().for_each(|&(i, a)| f[i] += d[a]);
-                        self.frame_z.iter().for_each(|&i| f[i] += dz);
+                        self.plane.move_obs(f, d, dz);
                     }
                 }
                 out.frames.extend(frames);
@@ -451,8 +446,8 @@ mod tests {
     fn a_scene_shift_moves_the_plane_positions_of_plan_and_frames_together() {
         let stack = ModelConfig { plan_dim: 6, obs_dim: 17, act_dim: 4, k: 5, ..ModelConfig::box_pusher(Arch::Gpt2) };
         let axes = ShiftAxes::of_task("stack-train", &stack).unwrap();
-        assert_eq!(axes.plan, vec![(0, 0), (1, 1), (3, 0), (4, 1)], "hand and block x, y; no heights");
-        assert_eq!(axes.frame, vec![(0, 0), (1, 1), (10, 0), (11, 1)], "no velocities, openings or angles");
+        assert_eq!(axes.plane.plan, vec![(0, 0), (1, 1), (3, 0), (4, 1)], "hand and block x, y; no heights");
+        assert_eq!(axes.plane.obs, vec![(0, 0), (1, 1), (10, 0), (11, 1)], "no velocities, openings or angles");
         let ws = WarmStartConfig { shift_xy: 0.1, ..tiny() };
         let gc = TrainConfig {
             task: "box-pusher".into(),
@@ -505,7 +500,11 @@ mod tests {
     fn a_height_shift_raises_the_heights_of_plan_and_frames_together() {
         let m = ModelConfig { plan_dim: 6, obs_dim: 17, act_dim: 4, k: 2, ..ModelConfig::box_pusher(Arch::Gpt2) };
         let axes = ShiftAxes::of_task("stack-train", &m).unwrap();
-        assert_eq!((axes.plan_z.clone(), axes.frame_z.clone()), (vec![2, 5], vec![2, 12]), "hand and block heights");
+        assert_eq!(
+            (axes.plane.plan_z.clone(), axes.plane.obs_z.clone()),
+            (vec![2, 5], vec![2, 12]),
+            "hand and block heights"
+        );
         let plans = vec![vec![vec![0.0; 6]; 3]];
         let buf = Buffer {
             frames: (0..2 * 17).map(|v| v as f32).collect(),
