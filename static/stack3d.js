@@ -46,6 +46,13 @@ export class StackView {
     grid.position.z = 0.0005;
     this.fixed.add(grid);
     this.table = table;
+    if (s.plinth) {
+      // stack-train-plinth's fixed column under the training tower.
+      const h = s.plinth.height;
+      const column = new THREE.Mesh(new THREE.BoxGeometry(2 * s.half, 2 * s.half, h), new THREE.MeshLambertMaterial({ color: 0x9aa3b5 }));
+      column.position.set(s.plinth.at[0], s.plinth.at[1], h / 2);
+      this.fixed.add(column);
+    }
     const goalMat = new THREE.MeshBasicMaterial({ color: GREEN, transparent: true, opacity: 0.22, depthWrite: false });
     const edgeMat = new THREE.LineBasicMaterial({ color: GREEN });
     const box = new THREE.BoxGeometry(2 * s.half, 2 * s.half, 2 * s.half);

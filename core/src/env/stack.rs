@@ -92,6 +92,9 @@ pub struct StackLayout {
     pub spawns: Vec<[f32; 3]>,
     /// Blocks that start on their goals (the training tower).
     pub prebuilt: usize,
+    /// Height of a fixed block-wide column standing on the table under the first goal (0: none),
+    /// which lifts the training tower (`stack-train-plinth`).
+    pub plinth: f32,
 }
 
 impl StackLayout {
@@ -161,8 +164,13 @@ impl Stack {
             action: BoxSpace::uniform(4, -1.0, 1.0),
             dt: cfg.dt,
         };
-        let layout =
-            StackLayout { hand: [0.0, 0.0, 0.3], goals: vec![[0.0; 3]], spawns: vec![[0.1, 0.0, 0.02]], prebuilt: 0 };
+        let layout = StackLayout {
+            hand: [0.0, 0.0, 0.3],
+            goals: vec![[0.0; 3]],
+            spawns: vec![[0.1, 0.0, 0.02]],
+            prebuilt: 0,
+            plinth: 0.0,
+        };
         let mut env = Self {
             cfg,
             spec,
@@ -213,6 +221,13 @@ impl Stack {
             world.insert(
                 RigidBodyBuilder::fixed().translation(Vector::new(x, y, 0.25)),
                 ColliderBuilder::cuboid(hx, hy, 0.25).friction(0.0),
+            );
+        }
+        if layout.plinth > 0.0 {
+            let (g, p) = (layout.goals[0], layout.plinth / 2.0);
+            world.insert(
+                RigidBodyBuilder::fixed().translation(Vector::new(g[0], g[1], p)),
+                ColliderBuilder::cuboid(cfg.half, cfg.half, p).friction(cfg.block_friction),
             );
         }
         let hand_pos = clamp3(layout.hand, cfg.hand_low, cfg.hand_high);
@@ -407,6 +422,7 @@ impl Env for Stack {
                 goals: vec![[0.05, 0.05, 0.02]],
                 spawns: vec![[0.0, -0.1, 0.02]],
                 prebuilt: 0,
+                plinth: 0.0,
             };
             (layout, 0.02)
         });
@@ -493,6 +509,7 @@ mod tests {
                 goals: vec![[0.1, 0.1, 0.02]],
                 spawns: vec![[0.0, 0.0, 0.02]],
                 prebuilt: 0,
+                plinth: 0.0,
             },
             0.02,
         );
@@ -553,6 +570,7 @@ mod tests {
             goals: vec![neighbour, [0.2, 0.2, 0.02]],
             spawns: vec![[0.0; 3], [0.0, 0.0, 0.02]],
             prebuilt: 1,
+            plinth: 0.0,
         };
         env.reset_to(&layout, 0.02);
         drive(&mut env, [0.0, 0.0, 0.113], 1.0, 20);

@@ -122,6 +122,7 @@ pub fn task_ids() -> Vec<&'static str> {
         "stack-train",
         "stack-train-home",
         "stack-train-wide",
+        "stack-train-plinth",
         "stack-tower-4",
         "stack-tower-5",
         "stack-tower-6",
@@ -158,7 +159,7 @@ fn parse_couch(id: &str) -> Option<(bool, usize)> {
     (1..=MAX_CORNERS).contains(&n).then_some((long, n))
 }
 
-/// `stack-train`, `stack-train-home`, `stack-train-wide`, `stack-tower-N` (1 ≤ N ≤ 16), `stack-pyramid-N` (1 ≤ N ≤ 5), and
+/// `stack-train`, `stack-train-home`, `stack-train-wide`, `stack-train-plinth`, `stack-tower-N` (1 ≤ N ≤ 16), `stack-pyramid-N` (1 ≤ N ≤ 5), and
 /// `stack-custom:[[x, y, z], …]` (goal centres, built in order).
 fn parse_stack(id: &str) -> Option<Result<Build, TaskError>> {
     let rest = id.strip_prefix("stack-")?;
@@ -170,6 +171,9 @@ fn parse_stack(id: &str) -> Option<Result<Build, TaskError>> {
     }
     if rest == "train-wide" {
         return Some(Ok(Build::TrainWide));
+    }
+    if rest == "train-plinth" {
+        return Some(Ok(Build::TrainPlinth));
     }
     if let Some(json) = rest.strip_prefix("custom:") {
         let goals = serde_json::from_str::<Vec<[f32; 3]>>(json)

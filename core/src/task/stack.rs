@@ -25,6 +25,10 @@ pub const STEPS_PER_BLOCK: usize = 150;
 /// (128 episodes, seeds 0..128).
 pub const REPLAN_AFTER: usize = 200;
 
+/// The highest plinth of `stack-train-plinth`: four blocks, so that its goals (up to 0.26 m) hold
+/// tower-6's top (0.22 m) inside rather than at the edge.
+pub const PLINTH_MAX: f32 = 0.16;
+
 /// What is to be built.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Build {
@@ -36,6 +40,9 @@ pub enum Build {
     /// `TrainHome` with the above-goal variation Δg drawn from [0, 0.24] instead of the reference's
     /// [0, 0.16], so that the test plans' Δg = 0.2 lies inside it (a training variation).
     TrainWide,
+    /// `TrainWide` with its tower standing on a fixed column 0–[`PLINTH_MAX`] m high, so that the
+    /// goal stands as high above the spawn as a test tower's top (a training variation).
+    TrainPlinth,
     /// A tower of N blocks.
     Tower(usize),
     /// A pyramid with N blocks in its bottom row (3 → 3-2-1).
@@ -45,9 +52,14 @@ pub enum Build {
 }
 
 impl Build {
+    /// One pick-and-place onto a short tower, for training.
+    fn is_training(&self) -> bool {
+        matches!(self, Self::Train | Self::TrainHome | Self::TrainWide | Self::TrainPlinth)
+    }
+
     fn blocks(&self) -> usize {
         match self {
-            Self::Train | Self::TrainHome | Self::TrainWide => 1,
+            Self::Train | Self::TrainHome | Self::TrainWide | Self::TrainPlinth => 1,
             Self::Tower(n) => *n,
             Self::Pyramid(n) => n * (n + 1) / 2,
             Self::Custom(goals) => goals.len(),
@@ -122,6 +134,11 @@ impl StackTask {
                 "stack-train-home with above-goal heights that cover the test plans' (training variation)".to_string(),
                 200,
             ),
+            Build::TrainPlinth => (
+                "stack-train-plinth".to_string(),
+                "stack-train-wide with the tower on a fixed column up to 16 cm high (training variation)".to_string(),
+                200,
+            ),
             Build::Tower(n) => (
                 format!("stack-tower-{n}"),
                 format!("Build a tower of {n} blocks, one block at a time"),
@@ -188,7 +205,7 @@ impl StackTask {
         let mut u = |lo: f32, hi: f32| rng.random_range(lo..=hi);
         let z = |i: usize| (2 * i + 1) as f32 * 0.02;
         match &self.build {
-            Build::Train | Build::TrainHome | Build::TrainWide => {
+            Build::Train | Build::TrainHome | Build::TrainWide | Build::TrainPlinth => {
                 let prebuilt = u(0.0, 2.999) as usize;
                 let base = [-0.56f32, 0.0];
                 let from_base = |p: [f32; 2]| ((p[0] - base[0]).powi(2) + (p[1] - base[1]).powi(2)).sqrt();
@@ -206,16 +223,18 @@ impl StackTask {
                     }
                 };
                 // Drawn only for the variations, so that stack-train's episodes stay as they were.
-                let varied = matches!(self.build, Build::TrainHome | Build::TrainWide);
+                let varied = matches!(self.build, Build::TrainHome | Build::TrainWide | Build::TrainPlinth);
                 self.home = if varied { [u(-0.42, -0.12), u(-0.15, 0.15), HOME[2]] } else { HOME };
                 let home = self.home;
                 let hand: [f32; 3] = std::array::from_fn(|i| home[i] + u(-0.07, 0.07));
-                let dg_max = if self.build == Build::TrainWide { 0.24 } else { 0.16 };
-                self.heights = Heights::train(u(0.0, 0.32), u(0.0, dg_max));
-                let goals = (0..=prebuilt).map(|i| [goal[0], goal[1], z(i)]).collect();
+                let wide = matches!(self.build, Build::TrainWide | Build::TrainPlinth);
+                self.heights = Heights::train(u(0.0, 0.32), u(0.0, if wide { 0.24 } else { 0.16 }));
+                // Drawn last, so that a seed's layout is stack-train-wide's, lifted.
+                let plinth = if self.build == Build::TrainPlinth { u(0.0, PLINTH_MAX) } else { 0.0 };
+                let goals = (0..=prebuilt).map(|i| [goal[0], goal[1], plinth + z(i)]).collect();
                 let mut spawns = vec![[0.0; 3]; prebuilt];
                 spawns.push([spawn[0], spawn[1], 0.02]);
-                StackLayout { hand, goals, spawns, prebuilt }
+                StackLayout { hand, goals, spawns, prebuilt, plinth }
             }
             build => {
                 let (origin, goals, spawn_y): ([f32; 2], Vec<[f32; 3]>, [f32; 2]) = match build {
@@ -242,7 +261,7 @@ impl StackTask {
                         (o, goals, [-0.12, 0.02])
                     }
                     Build::Custom(goals) => ([goals[0][0], goals[0][1]], goals.clone(), [-0.14, 0.05]),
-                    Build::Train | Build::TrainHome | Build::TrainWide => unreachable!(),
+                    Build::Train | Build::TrainHome | Build::TrainWide | Build::TrainPlinth => unreachable!(),
                 };
                 let spawns = goals
                     .iter()
@@ -258,13 +277,13 @@ impl StackTask {
                 let release = if matches!(build, Build::Tower(_)) { TOWER_RELEASE } else { PYRAMID_RELEASE };
                 self.heights = Heights::test(release);
                 self.home = HOME;
-                StackLayout { hand: HOME, goals, spawns, prebuilt: 0 }
+                StackLayout { hand: HOME, goals, spawns, prebuilt: 0, plinth: 0.0 }
             }
         }
     }
 
     fn tolerance(&self) -> f32 {
-        if matches!(self.build, Build::Train | Build::TrainHome | Build::TrainWide) { 0.02 } else { 0.025 }
+        if self.build.is_training() { 0.02 } else { 0.025 }
     }
 }
 
@@ -324,6 +343,11 @@ impl TaskEnv for StackTask {
         scene["half"] = cfg.half.into();
         scene["table_half"] = cfg.table_half.into();
         scene["goals"] = serde_json::json!(e.layout().goals);
+        let layout = e.layout();
+        if layout.plinth > 0.0 {
+            scene["plinth"] =
+                serde_json::json!({ "at": [layout.goals[0][0], layout.goals[0][1]], "height": layout.plinth });
+        }
         scene["finger_drop"] = cfg.finger_drop.into();
         scene["finger_half"] = serde_json::json!(cfg.finger_half);
         scene
@@ -509,6 +533,39 @@ mod tests {
         }
         assert!(highest > Heights::test(TOWER_RELEASE).above_goal, "{highest}");
         assert!(oracle_rate("stack-train-wide", 8) >= 0.9);
+    }
+
+    /// stack-train-plinth is stack-train-wide's layout lifted onto a fixed column: the same spots
+    /// and heights per seed, goals raised by the column's height, and the prebuilt blocks stay on it.
+    #[test]
+    fn the_plinth_variation_lifts_the_tower_onto_a_fixed_column() {
+        let (mut wide, mut lifted) = (StackTask::new(Build::TrainWide), StackTask::new(Build::TrainPlinth));
+        let mut highest: f32 = 0.0;
+        for seed in 0..32 {
+            wide.reset(seed);
+            lifted.reset(seed);
+            let (w, l) = (wide.env().layout(), lifted.env().layout());
+            assert_eq!((w.hand, &w.spawns, w.prebuilt, w.plinth), (l.hand, &l.spawns, l.prebuilt, 0.0));
+            assert_eq!(wide.heights, lifted.heights);
+            assert!((0.0..=PLINTH_MAX).contains(&l.plinth), "{}", l.plinth);
+            for (gw, gl) in w.goals.iter().zip(&l.goals) {
+                assert_eq!([gw[0], gw[1]], [gl[0], gl[1]]);
+                assert!((gl[2] - gw[2] - l.plinth).abs() < 1e-6);
+            }
+            highest = highest.max(l.goals[l.prebuilt][2]);
+            if l.prebuilt > 0 {
+                let prebuilt = l.goals[..l.prebuilt].to_vec();
+                for _ in 0..10 {
+                    lifted.step(&[0.0, 0.0, 0.0, 1.0]).unwrap();
+                }
+                for (i, g) in prebuilt.iter().enumerate() {
+                    assert!(dist3(lifted.env().block(i), *g) < 0.005, "seed {seed}: block {i} off the column");
+                }
+            }
+        }
+        assert!(highest > 0.22, "the column lifts goals past tower-6's top: {highest}");
+        assert!(lifted.scene()["plinth"]["height"].as_f64().is_some_and(|h| h > 0.0));
+        assert!(oracle_rate("stack-train-plinth", 8) >= 0.9);
     }
 
     fn oracle_rate(id: &str, episodes: usize) -> f64 {
