@@ -123,6 +123,7 @@ pub fn task_ids() -> Vec<&'static str> {
         "stack-train-home",
         "stack-train-wide",
         "stack-train-plinth",
+        "stack-train-plinth-half",
         "stack-tower-4",
         "stack-tower-5",
         "stack-tower-6",
@@ -159,7 +160,7 @@ fn parse_couch(id: &str) -> Option<(bool, usize)> {
     (1..=MAX_CORNERS).contains(&n).then_some((long, n))
 }
 
-/// `stack-train`, `stack-train-home`, `stack-train-wide`, `stack-train-plinth`, `stack-tower-N` (1 ≤ N ≤ 16), `stack-pyramid-N` (1 ≤ N ≤ 5), and
+/// `stack-train`, `stack-train-home`, `stack-train-wide`, `stack-train-plinth`, `stack-train-plinth-half`, `stack-tower-N` (1 ≤ N ≤ 16), `stack-pyramid-N` (1 ≤ N ≤ 5), and
 /// `stack-custom:[[x, y, z], …]` (goal centres, built in order).
 fn parse_stack(id: &str) -> Option<Result<Build, TaskError>> {
     let rest = id.strip_prefix("stack-")?;
@@ -173,7 +174,10 @@ fn parse_stack(id: &str) -> Option<Result<Build, TaskError>> {
         return Some(Ok(Build::TrainWide));
     }
     if rest == "train-plinth" {
-        return Some(Ok(Build::TrainPlinth));
+        return Some(Ok(Build::TrainPlinth { every: true }));
+    }
+    if rest == "train-plinth-half" {
+        return Some(Ok(Build::TrainPlinth { every: false }));
     }
     if let Some(json) = rest.strip_prefix("custom:") {
         let goals = serde_json::from_str::<Vec<[f32; 3]>>(json)

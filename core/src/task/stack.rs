@@ -41,8 +41,12 @@ pub enum Build {
     /// [0, 0.16], so that the test plans' Δg = 0.2 lies inside it (a training variation).
     TrainWide,
     /// `TrainWide` with its tower standing on a fixed column 0–[`PLINTH_MAX`] m high, so that the
-    /// goal stands as high above the spawn as a test tower's top (a training variation).
-    TrainPlinth,
+    /// goal stands as high above the spawn as a test tower's top (a training variation): in every
+    /// episode (`every`), or in half of them, the others keeping `TrainWide`'s goals on the table.
+    TrainPlinth {
+        /// Whether every episode has the column.
+        every: bool,
+    },
     /// A tower of N blocks.
     Tower(usize),
     /// A pyramid with N blocks in its bottom row (3 → 3-2-1).
@@ -54,12 +58,12 @@ pub enum Build {
 impl Build {
     /// One pick-and-place onto a short tower, for training.
     fn is_training(&self) -> bool {
-        matches!(self, Self::Train | Self::TrainHome | Self::TrainWide | Self::TrainPlinth)
+        matches!(self, Self::Train | Self::TrainHome | Self::TrainWide | Self::TrainPlinth { .. })
     }
 
     fn blocks(&self) -> usize {
         match self {
-            Self::Train | Self::TrainHome | Self::TrainWide | Self::TrainPlinth => 1,
+            Self::Train | Self::TrainHome | Self::TrainWide | Self::TrainPlinth { .. } => 1,
             Self::Tower(n) => *n,
             Self::Pyramid(n) => n * (n + 1) / 2,
             Self::Custom(goals) => goals.len(),
@@ -134,9 +138,12 @@ impl StackTask {
                 "stack-train-home with above-goal heights that cover the test plans' (training variation)".to_string(),
                 200,
             ),
-            Build::TrainPlinth => (
-                "stack-train-plinth".to_string(),
-                "stack-train-wide with the tower on a fixed column up to 16 cm high (training variation)".to_string(),
+            Build::TrainPlinth { every } => (
+                format!("stack-train-plinth{}", if *every { "" } else { "-half" }),
+                format!(
+                    "stack-train-wide with the tower on a fixed column up to 16 cm high{} (training variation)",
+                    if *every { "" } else { " in half the episodes" }
+                ),
                 200,
             ),
             Build::Tower(n) => (
@@ -205,7 +212,7 @@ impl StackTask {
         let mut u = |lo: f32, hi: f32| rng.random_range(lo..=hi);
         let z = |i: usize| (2 * i + 1) as f32 * 0.02;
         match &self.build {
-            Build::Train | Build::TrainHome | Build::TrainWide | Build::TrainPlinth => {
+            Build::Train | Build::TrainHome | Build::TrainWide | Build::TrainPlinth { .. } => {
                 let prebuilt = u(0.0, 2.999) as usize;
                 let base = [-0.56f32, 0.0];
                 let from_base = |p: [f32; 2]| ((p[0] - base[0]).powi(2) + (p[1] - base[1]).powi(2)).sqrt();
@@ -223,14 +230,22 @@ impl StackTask {
                     }
                 };
                 // Drawn only for the variations, so that stack-train's episodes stay as they were.
-                let varied = matches!(self.build, Build::TrainHome | Build::TrainWide | Build::TrainPlinth);
+                let varied = matches!(self.build, Build::TrainHome | Build::TrainWide | Build::TrainPlinth { .. });
                 self.home = if varied { [u(-0.42, -0.12), u(-0.15, 0.15), HOME[2]] } else { HOME };
                 let home = self.home;
                 let hand: [f32; 3] = std::array::from_fn(|i| home[i] + u(-0.07, 0.07));
-                let wide = matches!(self.build, Build::TrainWide | Build::TrainPlinth);
+                let wide = matches!(self.build, Build::TrainWide | Build::TrainPlinth { .. });
                 self.heights = Heights::train(u(0.0, 0.32), u(0.0, if wide { 0.24 } else { 0.16 }));
                 // Drawn last, so that a seed's layout is stack-train-wide's, lifted.
-                let plinth = if self.build == Build::TrainPlinth { u(0.0, PLINTH_MAX) } else { 0.0 };
+                // The column's height comes first, so that the half variation's columns are the
+                // full one's for the same seed.
+                let plinth = match self.build {
+                    Build::TrainPlinth { every } => {
+                        let height = u(0.0, PLINTH_MAX);
+                        if every || u(0.0, 1.0) < 0.5 { height } else { 0.0 }
+                    }
+                    _ => 0.0,
+                };
                 let goals = (0..=prebuilt).map(|i| [goal[0], goal[1], plinth + z(i)]).collect();
                 let mut spawns = vec![[0.0; 3]; prebuilt];
                 spawns.push([spawn[0], spawn[1], 0.02]);
@@ -261,7 +276,7 @@ impl StackTask {
                         (o, goals, [-0.12, 0.02])
                     }
                     Build::Custom(goals) => ([goals[0][0], goals[0][1]], goals.clone(), [-0.14, 0.05]),
-                    Build::Train | Build::TrainHome | Build::TrainWide | Build::TrainPlinth => unreachable!(),
+                    Build::Train | Build::TrainHome | Build::TrainWide | Build::TrainPlinth { .. } => unreachable!(),
                 };
                 let spawns = goals
                     .iter()
@@ -539,7 +554,10 @@ mod tests {
     /// and heights per seed, goals raised by the column's height, and the prebuilt blocks stay on it.
     #[test]
     fn the_plinth_variation_lifts_the_tower_onto_a_fixed_column() {
-        let (mut wide, mut lifted) = (StackTask::new(Build::TrainWide), StackTask::new(Build::TrainPlinth));
+        let (mut wide, mut lifted) =
+            (StackTask::new(Build::TrainWide), StackTask::new(Build::TrainPlinth { every: true }));
+        let mut half = StackTask::new(Build::TrainPlinth { every: false });
+        let mut without = 0;
         let mut highest: f32 = 0.0;
         for seed in 0..32 {
             wide.reset(seed);
@@ -553,6 +571,11 @@ mod tests {
                 assert!((gl[2] - gw[2] - l.plinth).abs() < 1e-6);
             }
             highest = highest.max(l.goals[l.prebuilt][2]);
+            half.reset(seed);
+            let h = half.env().layout();
+            assert!(h.plinth == l.plinth || h.plinth == 0.0);
+            assert!(h.goals.iter().zip(&w.goals).all(|(gh, gw)| (gh[2] - h.plinth - gw[2]).abs() < 1e-6));
+            without += usize::from(h.plinth == 0.0);
             if l.prebuilt > 0 {
                 let prebuilt = l.goals[..l.prebuilt].to_vec();
                 for _ in 0..10 {
@@ -565,6 +588,7 @@ mod tests {
         }
         assert!(highest > 0.22, "the column lifts goals past tower-6's top: {highest}");
         assert!(lifted.scene()["plinth"]["height"].as_f64().is_some_and(|h| h > 0.0));
+        assert!((8..=24).contains(&without), "about half the episodes keep the table: {without}/32");
         assert!(oracle_rate("stack-train-plinth", 8) >= 0.9);
     }
 
