@@ -212,7 +212,7 @@ impl StackTask {
         let mut u = |lo: f32, hi: f32| rng.random_range(lo..=hi);
         let z = |i: usize| (2 * i + 1) as f32 * 0.02;
         match &self.build {
-            Build::Train | Build::TrainHome | Build::TrainWide | Build::TrainPlinth { .. } => {
+            build if build.is_training() => {
                 let prebuilt = u(0.0, 2.999) as usize;
                 let base = [-0.56f32, 0.0];
                 let from_base = |p: [f32; 2]| ((p[0] - base[0]).powi(2) + (p[1] - base[1]).powi(2)).sqrt();
@@ -236,9 +236,8 @@ impl StackTask {
                 let hand: [f32; 3] = std::array::from_fn(|i| home[i] + u(-0.07, 0.07));
                 let wide = matches!(self.build, Build::TrainWide | Build::TrainPlinth { .. });
                 self.heights = Heights::train(u(0.0, 0.32), u(0.0, if wide { 0.24 } else { 0.16 }));
-                // Drawn last, so that a seed's layout is stack-train-wide's, lifted.
-                // The column's height comes first, so that the half variation's columns are the
-                // full one's for the same seed.
+                // Drawn after everything else, so that a seed's layout is stack-train-wide's, lifted;
+                // the height before the coin, so that the half variation's columns are the full one's.
                 let plinth = match self.build {
                     Build::TrainPlinth { every } => {
                         let height = u(0.0, PLINTH_MAX);
@@ -276,7 +275,7 @@ impl StackTask {
                         (o, goals, [-0.12, 0.02])
                     }
                     Build::Custom(goals) => ([goals[0][0], goals[0][1]], goals.clone(), [-0.14, 0.05]),
-                    Build::Train | Build::TrainHome | Build::TrainWide | Build::TrainPlinth { .. } => unreachable!(),
+                    _ => unreachable!("training builds are drawn above"),
                 };
                 let spawns = goals
                     .iter()
@@ -357,8 +356,8 @@ impl TaskEnv for StackTask {
         let mut scene = self.scene_dynamic();
         scene["half"] = cfg.half.into();
         scene["table_half"] = cfg.table_half.into();
-        scene["goals"] = serde_json::json!(e.layout().goals);
         let layout = e.layout();
+        scene["goals"] = serde_json::json!(layout.goals);
         if layout.plinth > 0.0 {
             scene["plinth"] =
                 serde_json::json!({ "at": [layout.goals[0][0], layout.goals[0][1]], "height": layout.plinth });
