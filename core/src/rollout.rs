@@ -7,7 +7,7 @@ use sha2::{Digest, Sha256};
 use burn::tensor::Device;
 
 use crate::controller::{Controller, PolicyController};
-use crate::env::EnvError;
+use crate::env::{Dynamics, EnvError};
 use crate::model::{ActorCritic, ModelConfig};
 use crate::plan::PlanError;
 use crate::task::{self, TaskError};
@@ -15,6 +15,56 @@ use crate::traj_env::{TrajConfig, TrajectoryEnv};
 
 /// Training env seeds start here; evaluation seeds stay below it, so the two never overlap.
 pub const TRAIN_SEED_BASE: u64 = 1 << 32;
+
+/// Layout seeds of a training pool start here, above every fresh-layout training seed.
+pub const POOL_SEED_BASE: u64 = TRAIN_SEED_BASE + (1 << 61);
+
+/// A fixed training set, as the reference trains Box Pusher (1000 layouts × 4 heuristic
+/// variants): entry `j` is layout `j / variants` planned with variant `j % variants`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct Pool {
+    /// Distinct layouts (env seeds from [`POOL_SEED_BASE`]).
+    pub layouts: usize,
+    /// Heuristic plan variants per layout ([`crate::task::TaskInfo::plan_variants`]).
+    pub variants: usize,
+}
+
+impl Pool {
+    /// A pool of `layouts` layouts with `variants` plans each (both at least 1).
+    pub fn new(layouts: usize, variants: usize) -> Self {
+        Self { layouts: layouts.max(1), variants: variants.max(1) }
+    }
+
+    /// Entries in the pool.
+    pub fn len(&self) -> usize {
+        self.layouts * self.variants
+    }
+
+    /// Never true: a pool holds at least one entry.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// The env seed and plan variant of entry `j` (modulo the pool's size).
+    pub fn entry(&self, j: u64) -> (u64, usize) {
+        let j = j % self.len() as u64;
+        (POOL_SEED_BASE + j / self.variants as u64, (j % self.variants as u64) as usize)
+    }
+
+    /// The entry evaluation episode `seed` runs: a hash of the seed, so that consecutive seeds
+    /// spread over the whole pool as the reference's shuffled eval ids do.
+    pub fn eval_entry(&self, seed: u64) -> (u64, usize) {
+        self.entry(splitmix64(seed))
+    }
+}
+
+/// SplitMix64's finaliser: a fixed bijective mix of the bits of `x`.
+fn splitmix64(x: u64) -> u64 {
+    let mut z = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
 
 /// How one episode is run.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -36,6 +86,11 @@ pub struct EpisodeOptions {
     pub epsilon: Option<f32>,
     /// Knock this many placed blocks off during each episode (Block Stacking; 0 elsewhere).
     pub interventions: usize,
+    /// Run the episodes on a training pool of this many layouts (× the task's plan variants)
+    /// instead of fresh layouts: episode seed `s` runs entry [`Pool::eval_entry`]`(s)`.
+    pub pool: Option<usize>,
+    /// The physics' dynamics (Box Pusher); `None` keeps the task's.
+    pub dynamics: Option<Dynamics>,
 }
 
 impl Default for EpisodeOptions {
@@ -49,6 +104,8 @@ impl Default for EpisodeOptions {
             stride: None,
             epsilon: None,
             interventions: 0,
+            pool: None,
+            dynamics: None,
         }
     }
 }
@@ -145,10 +202,17 @@ pub fn run_episode(
     plan_cfg.stride = opts.stride.unwrap_or(plan_cfg.stride);
     plan_cfg.epsilon = opts.epsilon.unwrap_or(plan_cfg.epsilon);
     env.set_plan_config(plan_cfg);
+    if let Some(d) = opts.dynamics {
+        env.task_mut().set_dynamics(d)?;
+    }
     if !env.task_mut().set_interventions(opts.interventions) && opts.interventions > 0 {
         return Err(RolloutError::Unsupported(format!("{} has no scripted interventions", env.task().info().id)));
     }
-    let mut obs = env.reset(seed)?;
+    let (reset_seed, variant) = match opts.pool {
+        Some(layouts) => Pool::new(layouts, env.task().info().plan_variants).eval_entry(seed),
+        None => (seed, (seed % 4) as usize),
+    };
+    let mut obs = env.reset_variant(reset_seed, variant)?;
     let replan_after = opts.replan_after.unwrap_or(env.task().info().replan_after);
     let mut digest = EpisodeDigest::new(&obs.obs);
     let (mut ret, mut steps, mut since_plan) = (0.0f32, 0usize, 0usize);
@@ -166,7 +230,7 @@ pub fn run_episode(
         }
         let stuck = (env.plan_done() || env.plan_stale()) && !r.info.success;
         if opts.replan && env.plans_made() < opts.max_plans && (stuck || since_plan >= replan_after) {
-            obs = env.replan(seed as usize % 4)?;
+            obs = env.replan(variant)?;
             since_plan = 0;
         }
     };
@@ -289,6 +353,32 @@ mod tests {
     fn the_oracle_solves_box_pusher() {
         let r = oracle_eval("box-pusher", 32);
         assert!(r.success_rate >= 0.8, "oracle success {}", r.success_rate);
+    }
+
+    #[test]
+    fn the_oracle_solves_box_pusher_on_the_reference_dynamics() {
+        let opts = EpisodeOptions { dynamics: Some(Dynamics::Physx), ..Default::default() };
+        let (r, _) = evaluate("box-pusher", &TrajConfig::default(), 32, 0, &opts, &|env| env.task().oracle()).unwrap();
+        assert!(r.success_rate >= 0.8, "oracle success {}", r.success_rate);
+    }
+
+    #[test]
+    fn a_pool_repeats_its_layouts_with_every_variant() {
+        let pool = Pool::new(3, 4);
+        let entries: std::collections::HashSet<_> = (0..500).map(|s| pool.eval_entry(s)).collect();
+        assert_eq!(entries.len(), 12, "every entry of a 3 × 4 pool is reached");
+        let layouts: std::collections::HashSet<u64> = entries.iter().map(|e| e.0).collect();
+        assert_eq!(layouts, (0..3).map(|j| POOL_SEED_BASE + j).collect());
+        // The oracle is deterministic, so a one-layout pool gives at most its 4 episodes; fresh
+        // layouts give one per seed.
+        let digests = |pool| {
+            let opts = EpisodeOptions { pool, ..Default::default() };
+            let (_, eps) =
+                evaluate("box-pusher", &TrajConfig::default(), 12, 0, &opts, &|env| env.task().oracle()).unwrap();
+            eps.into_iter().map(|e| e.digest).collect::<std::collections::HashSet<_>>().len()
+        };
+        assert!(digests(Some(1)) <= 4);
+        assert_eq!(digests(None), 12);
     }
 
     #[test]

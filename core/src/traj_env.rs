@@ -271,8 +271,13 @@ impl TrajectoryEnv {
 
     /// Starts an episode from `seed` and plans it with the heuristic (variant `seed % 4`).
     pub fn reset(&mut self, seed: u64) -> Result<TrajObs, PlanError> {
+        self.reset_variant(seed, (seed % 4) as usize)
+    }
+
+    /// Starts an episode from `seed` and plans it with the heuristic's `variant` (a pool entry).
+    pub fn reset_variant(&mut self, seed: u64, variant: usize) -> Result<TrajObs, PlanError> {
         self.obs = self.task.reset(seed);
-        let raw = self.task.plan((seed % 4) as usize)?;
+        let raw = self.task.plan(variant)?;
         self.plans_made = 0;
         self.install_plan(&raw, true)?;
         self.over = false;

@@ -9,6 +9,7 @@ use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand, ValueEnum};
 use serde_json::json;
 use tr2_core::controller::{Controller, PolicyController, RandomController};
+use tr2_core::env::Dynamics;
 use tr2_core::model::checkpoint::Checkpoint;
 use tr2_core::rollout::{self, EpisodeOptions};
 use tr2_core::task;
@@ -170,11 +171,29 @@ struct EpisodeArgs {
     /// (the paper's Fig. 5, left); ignores --interventions and --replan.
     #[arg(long)]
     intervention_table: bool,
+    /// Evaluate on a training pool's layouts (the paper's protocol for its train rows) instead of
+    /// unseen ones: N layouts × the task's plan variants, as `env.train_pool = N` trains on.
+    /// `--pool` alone means 1000, the reference's pool.
+    #[arg(long, value_name = "N", num_args = 0..=1, default_missing_value = "1000")]
+    pool: Option<usize>,
+    /// Box Pusher's dynamics, `rapier` or the reference's `physx`; defaults to the checkpoint's
+    /// own (rapier for the oracle and unlabelled checkpoints).
+    #[arg(long)]
+    dynamics: Option<Dynamics>,
 }
 
 impl EpisodeArgs {
     fn options(&self) -> EpisodeOptions {
         self.options_with(self.replan, self.interventions)
+    }
+
+    /// The options for a checkpoint: its own dynamics unless `--dynamics` says otherwise.
+    fn options_for(&self, ck: &Checkpoint) -> Result<EpisodeOptions> {
+        let mut opts = self.options();
+        if opts.dynamics.is_none() {
+            opts.dynamics = Some(ck.header.dynamics.parse().map_err(anyhow::Error::msg)?);
+        }
+        Ok(opts)
     }
 
     /// The options with re-planning and the knock count set explicitly (the intervention table).
@@ -188,6 +207,8 @@ impl EpisodeArgs {
             stride: self.stride,
             epsilon: self.epsilon,
             interventions,
+            pool: self.pool,
+            dynamics: self.dynamics,
         }
     }
 }
@@ -436,22 +457,23 @@ fn rollout_one(
     json: bool,
     out: &mut dyn Write,
 ) -> Result<()> {
-    let (mut env, mut controller, who) = match checkpoint {
+    let (mut env, mut controller, who, opts) = match checkpoint {
         Some(path) => {
             let ck = load_policy(path, task_id)?;
+            let opts = args.options_for(&ck)?;
             let m = ck.header.model.clone();
             let env = TrajectoryEnv::new(task::make(task_id)?, TrajConfig::for_policy(&m));
             let policy: Box<dyn Controller> = Box::new(PolicyController::new(ck.net, m, &crate::bench::device()));
-            (env, policy, path.display().to_string())
+            (env, policy, path.display().to_string(), opts)
         }
         None => {
             let env =
                 TrajectoryEnv::new(task::make(task_id)?, TrajConfig { early_success: true, ..Default::default() });
             let c = make_controller(kind, &env, seed);
-            (env, c, format!("{kind:?}").to_lowercase())
+            (env, c, format!("{kind:?}").to_lowercase(), args.options())
         }
     };
-    let report = rollout::run_episode(&mut env, controller.as_mut(), seed, &args.options())?;
+    let report = rollout::run_episode(&mut env, controller.as_mut(), seed, &opts)?;
     if json {
         writeln!(out, "{}", serde_json::to_string(&json!({"task": task_id, "controller": who, "report": report}))?)?;
     } else {
@@ -523,7 +545,11 @@ fn intervention_table(
     for k in 0..=4 {
         let mut row = Vec::new();
         for replan in [false, true] {
-            row.push(rollout::evaluate(task_id, &traj, episodes, seed, &args.options_with(replan, k), &make)?.0);
+            let mut opts = args.options_with(replan, k);
+            if let (None, Some(ck)) = (opts.dynamics, &policy) {
+                opts.dynamics = Some(ck.header.dynamics.parse().map_err(anyhow::Error::msg)?);
+            }
+            row.push(rollout::evaluate(task_id, &traj, episodes, seed, &opts, &make)?.0);
         }
         if json {
             let v = json!({"interventions": k, "without_replan": row[0], "with_replan": row[1]});
@@ -549,8 +575,8 @@ fn eval_checkpoints(
     let mut reports = Vec::new();
     for file in checkpoint_files(path)? {
         let ck = load_policy(&file, task_id)?;
-        let (report, _) =
-            rollout::evaluate_policy(task_id, &ck.net, &ck.header.model, episodes, seed, &args.options(), &device)?;
+        let opts = args.options_for(&ck)?;
+        let (report, _) = rollout::evaluate_policy(task_id, &ck.net, &ck.header.model, episodes, seed, &opts, &device)?;
         reports.push((file, report));
     }
     if reports.len() == 1 {

@@ -68,7 +68,9 @@ impl From<task::TaskError> for ApiError {
     fn from(e: task::TaskError) -> Self {
         match e {
             task::TaskError::Unknown { .. } => Self::not_found(e),
-            task::TaskError::Layout(_) => Self(StatusCode::UNPROCESSABLE_ENTITY, e.to_string()),
+            task::TaskError::Layout(_) | task::TaskError::Dynamics { .. } => {
+                Self(StatusCode::UNPROCESSABLE_ENTITY, e.to_string())
+            }
         }
     }
 }

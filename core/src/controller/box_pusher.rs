@@ -6,6 +6,8 @@
 //! is moved by a PD law on position; its velocity is estimated from observations.
 
 use super::Controller;
+use crate::env::Dynamics;
+use crate::task::BoxPusherTask;
 use crate::traj_env::{TrajObs, TrajectoryEnv};
 
 /// How far ahead along the plan the box is steered, metres.
@@ -16,6 +18,9 @@ const WINDOW: usize = 15;
 const BEHIND: f32 = 0.13;
 /// Lateral clearance when walking around the box.
 const SIDE: f32 = 0.15;
+/// How far short of `SIDE` a step out may stop and still count as clear of the box: more than
+/// the 1.4 cm at which floor friction (the reference's dynamics) stops the PD law's small pushes.
+const STEP_OUT_MARGIN: f32 = 0.03;
 /// PD gains from position error (m) and velocity (m/s) to action, near critical damping
 /// for the agent's 200 m/s² per unit action and damping 30.
 const KP: f32 = 4.0;
@@ -23,7 +28,34 @@ const KD: f32 = 0.12;
 /// The final push stops once the box is this close to the plan's last box position.
 const DONE: f32 = 0.03;
 
-/// A scripted plan follower for Box Pusher; it reads only the observation and the plan.
+/// Position errors below this get no friction feed-forward, so the agent settles instead of dithering.
+const FF_DEADBAND: f32 = 0.002;
+
+/// The PD law's adaptation to the env's dynamics: `KP` and `KD` were tuned on rapier's, whose
+/// steady speed per unit action is `F/(m·c)`; PhysX's damping order gives `(1 − c·dt)` of that, so
+/// its gains are scaled back up, and its floor friction eats `μ·g·dt` of speed each step.
+struct Gains {
+    scale: f32,
+    friction: f32,
+}
+
+impl Gains {
+    fn of(env: &TrajectoryEnv) -> Self {
+        let cfg = env.task().as_any().downcast_ref::<BoxPusherTask>().map(|t| t.env().config());
+        match cfg {
+            Some(c) if c.dynamics == Dynamics::Physx => {
+                let keep = (1.0 - c.damping * c.dt).max(0.05);
+                // Action that the friction of one step cancels: keep·F/m·dt·a = μ·g·dt.
+                let friction = c.floor_friction * c.gravity * c.agent_mass / (keep * c.force_scale);
+                Self { scale: 1.0 / keep, friction }
+            }
+            _ => Self { scale: 1.0, friction: 0.0 },
+        }
+    }
+}
+
+/// A scripted plan follower for Box Pusher; it reads the observation, the plan and the env's
+/// dynamics constants.
 #[derive(Default)]
 pub struct BoxPusherOracle {
     cursor: usize,
@@ -65,9 +97,17 @@ impl Controller for BoxPusherOracle {
         let dt = env.task().spec().dt;
         let vel = self.last_agent.map_or([0.0; 2], |p| [(agent[0] - p[0]) / dt, (agent[1] - p[1]) / dt]);
         self.last_agent = Some(agent);
+        let gains = Gains::of(env);
         let seek = |target: [f32; 2]| -> Vec<f32> {
             let e = sub(target, agent);
-            (0..2).map(|i| (KP * e[i] - KD * vel[i]).clamp(-1.0, 1.0)).collect()
+            (0..2)
+                .map(|i| {
+                    let a = gains.scale * (KP * e[i] - KD * vel[i]);
+                    // Static floor friction swallows pushes below `friction`; add it on top.
+                    let a = if e[i].abs() > FF_DEADBAND { a + gains.friction * e[i].signum() } else { a };
+                    a.clamp(-1.0, 1.0)
+                })
+                .collect()
         };
 
         let plan = &env.plan().full;
@@ -105,7 +145,7 @@ impl Controller for BoxPusherOracle {
             // Behind the box but off-line: slide over to the push line.
             return seek(at(-BEHIND, 0.0));
         }
-        if v.abs() < SIDE - 0.01 {
+        if v.abs() < SIDE - STEP_OUT_MARGIN {
             // Beside or ahead of the box: step out sideways first, so the box is not pushed.
             return seek(at(u, if v >= 0.0 { SIDE } else { -SIDE }));
         }

@@ -7,6 +7,53 @@ use serde::{Deserialize, Serialize};
 
 use super::{BoxSpace, Env, EnvError, EnvSpec, Intervention, StepResult, checked_action};
 
+/// How a body's velocity evolves between contacts.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Dynamics {
+    /// Rapier's own: implicit damping `v / (1 + c·dt)` after the force, no floor (what every
+    /// policy before the physics audit was trained on, and what an unlabelled checkpoint means).
+    #[default]
+    Rapier,
+    /// The reference's PhysX step: the force's velocity change, then damping `v·max(0, 1 − c·dt)`,
+    /// then Coulomb friction with the floor, then the contact solve (DESIGN.md, physics parity).
+    Physx,
+}
+
+impl Dynamics {
+    /// Every kind, for help texts and errors.
+    pub const ALL: [Dynamics; 2] = [Dynamics::Rapier, Dynamics::Physx];
+
+    /// The name configs and checkpoints use.
+    pub fn name(self) -> &'static str {
+        match self {
+            Dynamics::Rapier => "rapier",
+            Dynamics::Physx => "physx",
+        }
+    }
+
+    /// Whether this is [`Dynamics::Rapier`], the kind a config or header without the field means.
+    pub fn is_rapier(&self) -> bool {
+        *self == Dynamics::Rapier
+    }
+}
+
+impl std::str::FromStr for Dynamics {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|d| d.name() == s)
+            .ok_or_else(|| format!("unknown dynamics `{s}`; known: rapier, physx"))
+    }
+}
+
+impl std::fmt::Display for Dynamics {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// Physical constants and sampling ranges of Box Pusher (defaults follow the reference).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BoxPusherConfig {
@@ -32,6 +79,13 @@ pub struct BoxPusherConfig {
     pub world_half: f32,
     /// Whether the five fixed obstacles of the test task are placed.
     pub obstacles: bool,
+    /// The integrator and damping order; see [`Dynamics`].
+    pub dynamics: Dynamics,
+    /// Coulomb friction of the bodies on the floor under [`Dynamics::Physx`]: PhysX averages the
+    /// ground's 1 and the bodies' 0.
+    pub floor_friction: f32,
+    /// Gravity pressing the bodies on the floor under [`Dynamics::Physx`], m/s².
+    pub gravity: f32,
 }
 
 impl Default for BoxPusherConfig {
@@ -48,6 +102,9 @@ impl Default for BoxPusherConfig {
             success_radius: 0.1,
             world_half: 1.0,
             obstacles: false,
+            dynamics: Dynamics::Rapier,
+            floor_friction: 0.5,
+            gravity: 9.81,
         }
     }
 }
@@ -129,6 +186,11 @@ impl BoxPusher {
         self.observe()
     }
 
+    /// Switches the dynamics; takes effect at the next reset.
+    pub fn set_dynamics(&mut self, dynamics: Dynamics) {
+        self.cfg.dynamics = dynamics;
+    }
+
     /// Teleports the box (an intervention): it comes to rest at `xy`, clamped into the world.
     pub fn place_box(&mut self, xy: [f32; 2]) {
         self.place(self.box_, xy);
@@ -190,9 +252,25 @@ impl Env for BoxPusher {
     fn step(&mut self, action: &[f32]) -> Result<StepResult, EnvError> {
         let a: [f32; 2] = checked_action(action)?;
         let force = Vector::new(a[0], a[1]) * self.cfg.force_scale;
-        let agent = &mut self.world.bodies[self.agent];
-        agent.reset_forces(true);
-        agent.add_force(force, true);
+        match self.cfg.dynamics {
+            Dynamics::Rapier => {
+                let agent = &mut self.world.bodies[self.agent];
+                agent.reset_forces(true);
+                agent.add_force(force, true);
+            }
+            Dynamics::Physx => {
+                // The velocity PhysX hands its contact solver; rapier then solves the agent–box
+                // contact and integrates x += v·dt, as PhysX does after its solve.
+                let (c, dt) = (self.cfg.damping, self.cfg.dt);
+                let slow = self.cfg.floor_friction * self.cfg.gravity * dt;
+                for (h, f) in [(self.agent, force), (self.box_, Vector::ZERO)] {
+                    let body = &mut self.world.bodies[h];
+                    let v = (body.linvel() + f * (dt / body.mass())) * (1.0 - c * dt).max(0.0);
+                    let speed = v.length();
+                    body.set_linvel(if speed <= slow { Vector::ZERO } else { v * (1.0 - slow / speed) }, true);
+                }
+            }
+        }
         self.world.step();
         let (task, success_now) = self.task_reward();
         // Once solved, the episode counts as solved (reference: "once done it stays done").
@@ -214,7 +292,8 @@ fn build_world(cfg: &BoxPusherConfig, layout: &BoxPusherLayout) -> (PhysicsWorld
         RigidBodyBuilder::dynamic()
             .translation(Vector::new(xy[0], xy[1]))
             .lock_rotations()
-            .linear_damping(cfg.damping)
+            // Under PhysX dynamics the step applies the damping itself, before the solve.
+            .linear_damping(if cfg.dynamics == Dynamics::Rapier { cfg.damping } else { 0.0 })
             .can_sleep(false)
     };
     // Zero friction between bodies, as the reference's object material (0, 0).
@@ -279,4 +358,100 @@ fn sample_obstacles(rng: &mut crate::Rng, goal: [f32; 2], agent: [f32; 2], box_:
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One step of the reference's velocity update (DESIGN.md, physics parity): the force's
+    /// velocity change, PhysX's damping `v·max(0, 1 − c·dt)`, then floor friction `μ·g·dt`.
+    fn physx_update(cfg: &BoxPusherConfig, v: f32, accel: f32) -> f32 {
+        let v = (v + accel * cfg.dt) * (1.0 - cfg.damping * cfg.dt).max(0.0);
+        (v - cfg.floor_friction * cfg.gravity * cfg.dt).max(0.0)
+    }
+
+    /// The reference agent's steady displacement per step under constant action `a`.
+    fn reference_displacement(cfg: &BoxPusherConfig, a: f32) -> f32 {
+        let accel = a * cfg.force_scale / cfg.agent_mass;
+        let v = (0..1000).fold(0.0, |v, _| physx_update(cfg, v, accel));
+        v * cfg.dt
+    }
+
+    /// How far the reference's box slides once released at speed `v0`.
+    fn reference_slide(cfg: &BoxPusherConfig, v0: f32) -> f32 {
+        let mut v = v0;
+        let mut x = 0.0;
+        for _ in 0..1000 {
+            v = physx_update(cfg, v, 0.0);
+            x += v * cfg.dt;
+        }
+        x
+    }
+
+    fn env(dynamics: Dynamics) -> BoxPusher {
+        let mut env = BoxPusher::new(BoxPusherConfig { dynamics, ..Default::default() });
+        env.reset_to(&BoxPusherLayout {
+            goal: [0.8, -0.8],
+            agent: [-0.9, 0.0],
+            box_: [-0.8, 0.6],
+            obstacles: Vec::new(),
+        });
+        env
+    }
+
+    fn measured_displacement(dynamics: Dynamics, a: f32) -> f32 {
+        let mut env = env(dynamics);
+        let mut x = -0.9;
+        let mut dx = 0.0;
+        // 25 steps bring the velocity within 0.7²⁵ (PhysX) or 1.3⁻²⁵ (rapier) of its limit.
+        for _ in 0..25 {
+            let obs = env.step(&[a, 0.0]).unwrap().obs;
+            dx = obs[0] - x;
+            x = obs[0];
+        }
+        dx
+    }
+
+    fn measured_slide(dynamics: Dynamics, v0: f32) -> f32 {
+        let mut env = env(dynamics);
+        let mass = env.config().box_mass;
+        env.intervene(&Intervention::Impulse { body: "box".into(), impulse: [v0 * mass, 0.0] }).unwrap();
+        let mut x = -0.8;
+        for _ in 0..200 {
+            x = env.step(&[0.0, 0.0]).unwrap().obs[2];
+        }
+        x + 0.8
+    }
+
+    fn close(got: f32, want: f32, tol: f32) -> bool {
+        (got - want).abs() <= tol * want.abs()
+    }
+
+    #[test]
+    fn physx_dynamics_match_the_reference_integrator_within_15_percent() {
+        let cfg = BoxPusherConfig::default();
+        for a in [1.0, 0.5, 0.2] {
+            let (got, want) = (measured_displacement(Dynamics::Physx, a), reference_displacement(&cfg, a));
+            assert!(close(got, want, 0.15), "a = {a}: {got} m per step, the reference {want}");
+        }
+        for v0 in [1.0, 3.0, 4.5] {
+            let (got, want) = (measured_slide(Dynamics::Physx, v0), reference_slide(&cfg, v0));
+            assert!(close(got, want, 0.15), "v0 = {v0}: slid {got} m, the reference {want}");
+        }
+        // The derivation's figures (DESIGN.md): 4.50, 2.17 and 0.77 cm per step.
+        assert!(close(reference_displacement(&cfg, 1.0), 0.0450, 0.01));
+        assert!(close(reference_displacement(&cfg, 0.2), 0.0077, 0.01));
+    }
+
+    #[test]
+    fn rapier_dynamics_run_faster_and_slide_farther_than_the_reference() {
+        let cfg = BoxPusherConfig::default();
+        // Measured (DESIGN.md, physics parity): 7.9 cm per step at a = 1 against the reference's
+        // 4.5, and a released box slides 0.043·v0 m against the reference's 0.014 m at 1 m/s.
+        let fast = measured_displacement(Dynamics::Rapier, 1.0);
+        assert!(close(fast, 0.079, 0.05), "{fast}");
+        assert!(fast > 1.6 * reference_displacement(&cfg, 1.0));
+        assert!(measured_slide(Dynamics::Rapier, 3.0) > 2.0 * reference_slide(&cfg, 3.0));
+    }
 }

@@ -9,7 +9,7 @@ pub mod couch;
 pub mod stack;
 mod time_limit;
 
-pub use box_pusher::{BoxPusher, BoxPusherConfig, BoxPusherLayout};
+pub use box_pusher::{BoxPusher, BoxPusherConfig, BoxPusherLayout, Dynamics};
 pub use time_limit::TimeLimit;
 
 use serde::Serialize;

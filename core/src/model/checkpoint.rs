@@ -32,8 +32,16 @@ pub struct CheckpointHeader {
     pub obs_names: Vec<String>,
     /// Names of the high-level state dimensions of its plans.
     pub plan_layout: Vec<String>,
+    /// The name of the physics' dynamics the policy was trained on (`env::Dynamics`); a header
+    /// without the field means `rapier`, what every policy before the physics audit used.
+    #[serde(default = "rapier")]
+    pub dynamics: String,
     /// Free-form facts about the run (epoch, env steps, seed, …).
     pub extra: serde_json::Value,
+}
+
+fn rapier() -> String {
+    "rapier".into()
 }
 
 /// A policy with its header.

@@ -176,7 +176,7 @@ impl Trainer {
         let mut obs = Vec::with_capacity(seeds.len());
         let mut oracles: Vec<Box<dyn Controller>> = Vec::with_capacity(seeds.len());
         for &seed in seeds {
-            let mut env = TrajectoryEnv::new(task::make(&self.cfg.task).map_err(|e| e.to_string())?, traj_cfg.clone());
+            let mut env = TrajectoryEnv::new(self.cfg.make_task()?, traj_cfg.clone());
             obs.push(env.reset(seed).map_err(|e| e.to_string())?);
             oracles.push(env.task().oracle());
             envs.push(env);
@@ -408,6 +408,7 @@ mod tests {
             ppo: PpoConfig { n_envs, steps_per_epoch: 100 * n_envs, minibatch: 100, ..PpoConfig::default() },
             warm_start: Some(ws),
             validation: Default::default(),
+            env: Default::default(),
         }
     }
 
@@ -456,6 +457,7 @@ mod tests {
             ppo: PpoConfig::default(),
             warm_start: Some(WarmStartConfig { shift_xy: 0.0, ..ws.clone() }),
             validation: Default::default(),
+            env: Default::default(),
         };
         gc.validate().unwrap();
         let shifted = TrainConfig { warm_start: Some(ws), ..gc };
@@ -530,6 +532,7 @@ mod tests {
             ppo: PpoConfig::default(),
             warm_start: Some(WarmStartConfig { shift_z: 0.1, ..tiny() }),
             validation: Default::default(),
+            env: Default::default(),
         };
         assert!(cfg.validate().is_err_and(|e| e.contains("shift_z")), "the height frame pins the goal at 0");
     }

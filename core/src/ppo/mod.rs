@@ -12,16 +12,18 @@ pub mod math;
 use burn::module::Module;
 use burn::optim::{AdamConfig, GradientsAccumulator, GradientsParams, ModuleOptimizer, OptimizerRecord};
 use burn::tensor::{Device, Tensor, TensorData};
+use rand::RngExt;
 use rand::seq::SliceRandom;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 use crate::controller::Controller;
+use crate::env::Dynamics;
 use crate::model::checkpoint::{Checkpoint, CheckpointHeader, FORMAT_VERSION};
 use crate::model::policy::{StepInput, gaussian_log_prob_dims, tensor2};
 use crate::model::{ActorCritic, Arch, FrameBatch, ModelConfig, PlanBatch, PolicyCache};
-use crate::rollout::{self, EpisodeOptions, EvalReport, RolloutError, TRAIN_SEED_BASE};
-use crate::task::{self, TaskError};
+use crate::rollout::{self, EpisodeOptions, EvalReport, Pool, RolloutError, TRAIN_SEED_BASE};
+use crate::task::{self, TaskEnv, TaskError};
 use crate::traj_env::{TrajConfig, TrajObs, TrajectoryEnv};
 
 /// PPO settings (decisions.md, PPO).
@@ -120,7 +122,35 @@ pub struct TrainConfig {
     /// Deterministic evaluation on held-out seeds during training (not in the reference).
     #[serde(default)]
     pub validation: ValidationConfig,
+    /// Which episodes training draws (a fresh layout each, or a fixed pool).
+    #[serde(default, skip_serializing_if = "EnvConfig::is_default")]
+    pub env: EnvConfig,
 }
+
+/// Where training episodes come from.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvConfig {
+    /// Train on a fixed pool of this many layouts × the task's plan variants, one entry drawn
+    /// uniformly per episode (the reference's training set: Box Pusher 1000 × 4); 0 draws a fresh
+    /// layout every episode.
+    #[serde(default)]
+    pub train_pool: usize,
+    /// The physics' dynamics (Box Pusher: `rapier` or the reference's `physx`); a config without
+    /// the field means `rapier`, what every run before the physics audit used.
+    #[serde(default, skip_serializing_if = "Dynamics::is_rapier")]
+    pub dynamics: Dynamics,
+}
+
+impl EnvConfig {
+    /// Whether every field has its default (then configs and headers leave the section out).
+    pub fn is_default(&self) -> bool {
+        self == &Self::default()
+    }
+}
+
+/// The largest `env.train_pool`: far more layouts than an epoch visits, far fewer than the seed range.
+pub const MAX_TRAIN_POOL: usize = 1 << 24;
 
 /// Seeds of validation episodes start here: above the eval seeds people use (0, 1, …) and below
 /// [`TRAIN_SEED_BASE`], so validation never sees a test maze or a training one.
@@ -146,6 +176,13 @@ impl Default for ValidationConfig {
 }
 
 impl TrainConfig {
+    /// The task this run trains on, with the run's dynamics.
+    pub fn make_task(&self) -> Result<Box<dyn TaskEnv>, String> {
+        let mut t = task::make(&self.task).map_err(|e| e.to_string())?;
+        t.set_dynamics(self.env.dynamics).map_err(|e| e.to_string())?;
+        Ok(t)
+    }
+
     /// Checks values and divisibility against each other and against the task; names the field.
     pub fn validate(&self) -> Result<(), String> {
         self.model.validate()?;
@@ -167,6 +204,9 @@ impl TrainConfig {
                 return Err("warm_start.shift_z and model.goal_frame_z exclude each other".into());
             }
         }
+        if self.env.train_pool > MAX_TRAIN_POOL {
+            return Err(format!("env.train_pool is {}, the most is {MAX_TRAIN_POOL}", self.env.train_pool));
+        }
         let v = &self.validation;
         if v.every > 0 && (v.episodes == 0 || v.seed.saturating_add(v.episodes as u64) > TRAIN_SEED_BASE) {
             return Err(format!(
@@ -174,7 +214,7 @@ impl TrainConfig {
             ));
         }
         let p = &self.ppo;
-        let t = task::make(&self.task).map_err(|e| e.to_string())?;
+        let t = self.make_task()?;
         if p.n_envs == 0 || p.steps_per_epoch == 0 || p.minibatch == 0 || p.passes == 0 {
             return Err("ppo.n_envs, ppo.steps_per_epoch, ppo.minibatch and ppo.passes must be at least 1".into());
         }
@@ -437,6 +477,7 @@ impl Trainer {
                 task: self.cfg.task.clone(),
                 obs_names: t.spec().observation_names.iter().map(|s| s.to_string()).collect(),
                 plan_layout: t.info().layout.names.iter().map(|s| s.to_string()).collect(),
+                dynamics: self.cfg.env.dynamics.name().into(),
                 extra,
             },
             net: self.net.valid(),
@@ -454,7 +495,7 @@ impl Trainer {
     pub fn validate(&self) -> Result<EvalReport, RolloutError> {
         let v = &self.cfg.validation;
         let (net, device) = (self.net.valid(), self.device.clone().inner());
-        let opts = EpisodeOptions::default();
+        let opts = EpisodeOptions { dynamics: Some(self.cfg.env.dynamics), ..Default::default() };
         Ok(rollout::evaluate_policy(&self.cfg.task, &net, &self.cfg.model, v.episodes, v.seed, &opts, &device)?.0)
     }
 
@@ -511,6 +552,26 @@ impl Trainer {
             + ((self.epoch as u64 * n + env as u64) * per_epoch + episode as u64)
     }
 
+    /// This epoch's training pool and the stream its entries are drawn from; `None` without one.
+    fn pool(&self) -> Option<(Pool, crate::Rng)> {
+        let layouts = self.cfg.env.train_pool;
+        let variants = task::make(&self.cfg.task).ok()?.info().plan_variants;
+        let stream = self.cfg.seed ^ 0x706f_6f6c ^ (self.epoch as u64).wrapping_mul(0xd6e8_feb8_6659_fd93);
+        (layouts > 0).then(|| (Pool::new(layouts, variants), crate::rng(stream)))
+    }
+
+    /// The env seed and plan variant of env `env`'s `episode`-th episode this epoch: a fresh
+    /// layout (variant `seed % 4`, as [`TrajectoryEnv::reset`]), or a uniform draw from the pool.
+    fn episode_start(&self, env: usize, episode: usize, pool: &mut Option<(Pool, crate::Rng)>) -> (u64, usize) {
+        match pool {
+            Some((pool, rng)) => pool.entry(rng.random_range(0..pool.len() as u64)),
+            None => {
+                let seed = self.env_seed(env, episode);
+                (seed, (seed % 4) as usize)
+            }
+        }
+    }
+
     fn collect(&mut self) -> Result<Collected, String> {
         let p = self.cfg.ppo.clone();
         let m = self.cfg.model.clone();
@@ -522,9 +583,11 @@ impl Trainer {
         let mut envs: Vec<TrajectoryEnv> = Vec::with_capacity(p.n_envs);
         let mut obs = Vec::with_capacity(p.n_envs);
         let mut episodes = vec![0usize; p.n_envs];
+        let mut pool = self.pool();
         for i in 0..p.n_envs {
-            let mut env = TrajectoryEnv::new(task::make(&self.cfg.task).map_err(|e| e.to_string())?, traj_cfg.clone());
-            obs.push(env.reset(self.env_seed(i, 0)).map_err(|e| e.to_string())?);
+            let mut env = TrajectoryEnv::new(self.cfg.make_task()?, traj_cfg.clone());
+            let (seed, variant) = self.episode_start(i, 0, &mut pool);
+            obs.push(env.reset_variant(seed, variant).map_err(|e| e.to_string())?);
             envs.push(env);
         }
         // Guided runs label every state the policy visits; an oracle may keep per-episode state.
@@ -606,7 +669,8 @@ impl Trainer {
             if !ended.is_empty() {
                 for &i in &ended {
                     episodes[i] += 1;
-                    obs[i] = envs[i].reset(self.env_seed(i, episodes[i])).map_err(|e| e.to_string())?;
+                    let (seed, variant) = self.episode_start(i, episodes[i], &mut pool);
+                    obs[i] = envs[i].reset_variant(seed, variant).map_err(|e| e.to_string())?;
                     if guided {
                         oracles[i] = envs[i].task().oracle();
                     }
@@ -907,6 +971,7 @@ mod tests {
             ppo,
             warm_start: None,
             validation: ValidationConfig::default(),
+            env: EnvConfig::default(),
         }
     }
 

@@ -5,7 +5,7 @@ use serde::Serialize;
 
 use crate::controller::{BoxPusherOracle, Controller, CouchOracle};
 use crate::env::couch::{self, CouchConfig, CouchMoving};
-use crate::env::{BoxPusher, BoxPusherConfig, Env, EnvError, EnvSpec, Intervention, StepResult, TimeLimit};
+use crate::env::{BoxPusher, BoxPusherConfig, Dynamics, Env, EnvError, EnvSpec, Intervention, StepResult, TimeLimit};
 use crate::plan::{self, PlanConfig, PlanError, StateLayout, box_pusher::AxisOrder};
 use crate::reward::RewardConfig;
 
@@ -34,6 +34,8 @@ pub struct TaskInfo {
     pub goal_dim: usize,
     /// Steps on one plan before `tr2 eval --replan` forces a new one, unless told otherwise.
     pub replan_after: usize,
+    /// How many variants the heuristic planner has for one layout (Box Pusher's axis orders: 4).
+    pub plan_variants: usize,
 }
 
 /// A low-level env that also knows its abstract side. Object-safe.
@@ -89,6 +91,10 @@ pub trait TaskEnv: Env {
     fn set_interventions(&mut self, _k: usize) -> bool {
         false
     }
+    /// Switches the physics' dynamics from the next reset on; tasks with one kind refuse others.
+    fn set_dynamics(&mut self, dynamics: Dynamics) -> Result<(), TaskError> {
+        if dynamics.is_rapier() { Ok(()) } else { Err(TaskError::Dynamics { id: self.info().id.clone(), dynamics }) }
+    }
     /// The concrete task, for controllers written for it (oracles).
     fn as_any(&self) -> &dyn std::any::Any;
 }
@@ -107,6 +113,14 @@ pub enum TaskError {
     /// A custom Block Stacking layout was malformed.
     #[error("bad layout: {0}")]
     Layout(String),
+    /// The task has no such dynamics (only Box Pusher offers the reference's PhysX step).
+    #[error("task `{id}` has no `{dynamics}` dynamics; it runs on rapier's")]
+    Dynamics {
+        /// The task's id.
+        id: String,
+        /// The dynamics asked for.
+        dynamics: Dynamics,
+    },
 }
 
 /// The ids of all registered tasks.
@@ -228,6 +242,8 @@ impl BoxPusherTask {
             sub_goal_ahead: 15,
             replan_after: 100,
             goal_dim: 2,
+            // The obstacle task orders its axes by the obstacles, not by the variant.
+            plan_variants: if obstacles { 1 } else { 4 },
         };
         Self { env: TimeLimit::new(BoxPusher::new(cfg), 200), info }
     }
@@ -271,6 +287,10 @@ impl TaskEnv for BoxPusherTask {
     }
     fn goal(&self) -> Vec<f32> {
         self.env().layout().goal.to_vec()
+    }
+    fn set_dynamics(&mut self, dynamics: Dynamics) -> Result<(), TaskError> {
+        self.env_mut().set_dynamics(dynamics);
+        Ok(())
     }
     fn plan(&self, variant: usize) -> Result<Vec<Vec<f32>>, PlanError> {
         let layout = self.env().layout();
@@ -357,6 +377,7 @@ impl CouchTask {
             sub_goal_ahead: 5,
             replan_after: 100,
             goal_dim: 2,
+            plan_variants: 1,
         };
         Self { env: TimeLimit::new(CouchMoving::new(cfg), max_steps), info }
     }

@@ -183,6 +183,7 @@ impl StackTask {
             sub_goal_ahead: 10,
             replan_after: REPLAN_AFTER,
             goal_dim: 3,
+            plan_variants: 1,
         };
         Self {
             env: TimeLimit::new(Stack::new(cfg), max_steps),
