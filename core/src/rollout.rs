@@ -19,20 +19,27 @@ pub const TRAIN_SEED_BASE: u64 = 1 << 32;
 /// Layout seeds of a training pool start here, above every fresh-layout training seed.
 pub const POOL_SEED_BASE: u64 = TRAIN_SEED_BASE + (1 << 61);
 
-/// A fixed training set, as the reference trains Box Pusher (1000 layouts × 4 heuristic
-/// variants): entry `j` is layout `j / variants` planned with variant `j % variants`.
+/// A fixed training set, as the reference trains Box Pusher (1000 layouts × its 4 heuristic
+/// variants): entry `j` is layout `l = j / variants` planned with variant `j % variants`. A pool
+/// that keeps fewer variants than the planner has gives layout `l` the variants from `l` on, so
+/// that every variant still appears across the pool.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 pub struct Pool {
     /// Distinct layouts (env seeds from [`POOL_SEED_BASE`]).
     pub layouts: usize,
-    /// Heuristic plan variants per layout ([`crate::task::TaskInfo::plan_variants`]).
+    /// Plan variants per layout.
     pub variants: usize,
+    /// The planner's variants ([`crate::task::TaskInfo::plan_variants`]).
+    pub plan_variants: usize,
 }
 
 impl Pool {
-    /// A pool of `layouts` layouts with `variants` plans each (both at least 1).
-    pub fn new(layouts: usize, variants: usize) -> Self {
-        Self { layouts: layouts.max(1), variants: variants.max(1) }
+    /// A pool of `layouts` layouts with `variants` of the planner's `plan_variants` plans each
+    /// (0 or more than the planner has: all of them).
+    pub fn new(layouts: usize, variants: usize, plan_variants: usize) -> Self {
+        let plan_variants = plan_variants.max(1);
+        let variants = if variants == 0 { plan_variants } else { variants.min(plan_variants) };
+        Self { layouts: layouts.max(1), variants, plan_variants }
     }
 
     /// Entries in the pool.
@@ -48,7 +55,9 @@ impl Pool {
     /// The env seed and plan variant of entry `j` (modulo the pool's size).
     pub fn entry(&self, j: u64) -> (u64, usize) {
         let j = j % self.len() as u64;
-        (POOL_SEED_BASE + j / self.variants as u64, (j % self.variants as u64) as usize)
+        let (layout, k) = (j / self.variants as u64, (j % self.variants as u64) as usize);
+        let variant = if self.variants == self.plan_variants { k } else { (layout as usize + k) % self.plan_variants };
+        (POOL_SEED_BASE + layout, variant)
     }
 
     /// The entry evaluation episode `seed` runs: a hash of the seed, so that consecutive seeds
@@ -56,6 +65,15 @@ impl Pool {
     pub fn eval_entry(&self, seed: u64) -> (u64, usize) {
         self.entry(splitmix64(seed))
     }
+}
+
+/// Which pool an evaluation runs on: `layouts` layouts with `variants` plans each (0: all).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct PoolSpec {
+    /// Distinct layouts.
+    pub layouts: usize,
+    /// Plan variants per layout; 0 means all the planner's.
+    pub variants: usize,
 }
 
 /// SplitMix64's finaliser: a fixed bijective mix of the bits of `x`.
@@ -88,7 +106,7 @@ pub struct EpisodeOptions {
     pub interventions: usize,
     /// Run the episodes on a training pool of this many layouts (× the task's plan variants)
     /// instead of fresh layouts: episode seed `s` runs entry [`Pool::eval_entry`]`(s)`.
-    pub pool: Option<usize>,
+    pub pool: Option<PoolSpec>,
     /// The physics' dynamics (Box Pusher); `None` keeps the task's.
     pub dynamics: Option<Dynamics>,
 }
@@ -209,7 +227,7 @@ pub fn run_episode(
         return Err(RolloutError::Unsupported(format!("{} has no scripted interventions", env.task().info().id)));
     }
     let (reset_seed, variant) = match opts.pool {
-        Some(layouts) => Pool::new(layouts, env.task().info().plan_variants).eval_entry(seed),
+        Some(p) => Pool::new(p.layouts, p.variants, env.task().info().plan_variants).eval_entry(seed),
         None => (seed, (seed % 4) as usize),
     };
     let mut obs = env.reset_variant(reset_seed, variant)?;
@@ -364,20 +382,26 @@ mod tests {
 
     #[test]
     fn a_pool_repeats_its_layouts_with_every_variant() {
-        let pool = Pool::new(3, 4);
+        let pool = Pool::new(3, 0, 4);
         let entries: std::collections::HashSet<_> = (0..500).map(|s| pool.eval_entry(s)).collect();
         assert_eq!(entries.len(), 12, "every entry of a 3 × 4 pool is reached");
         let layouts: std::collections::HashSet<u64> = entries.iter().map(|e| e.0).collect();
         assert_eq!(layouts, (0..3).map(|j| POOL_SEED_BASE + j).collect());
         // The oracle is deterministic, so a one-layout pool gives at most its 4 episodes; fresh
         // layouts give one per seed.
-        let digests = |pool| {
-            let opts = EpisodeOptions { pool, ..Default::default() };
+        let digests = |pool: Option<usize>| {
+            let opts =
+                EpisodeOptions { pool: pool.map(|layouts| PoolSpec { layouts, variants: 0 }), ..Default::default() };
             let (_, eps) =
                 evaluate("box-pusher", &TrajConfig::default(), 12, 0, &opts, &|env| env.task().oracle()).unwrap();
             eps.into_iter().map(|e| e.digest).collect::<std::collections::HashSet<_>>().len()
         };
         assert!(digests(Some(1)) <= 4);
+        // One variant per layout still spreads the planner's variants over the layouts.
+        let single = Pool::new(8, 1, 4);
+        assert_eq!(single.len(), 8);
+        let variants: std::collections::HashSet<usize> = (0..8).map(|j| single.entry(j).1).collect();
+        assert_eq!(variants.len(), 4);
         assert_eq!(digests(None), 12);
     }
 

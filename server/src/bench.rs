@@ -204,5 +204,7 @@ pub fn train_figures(device: &Device) -> Result<BTreeMap<String, f64>> {
     m.insert("update_unshared_sps".into(), unshared);
     m.insert("update_speedup".into(), shared / unshared);
     m.insert("epoch_s".into(), epoch.wall_s);
+    m.insert("epoch_rollout_s".into(), epoch.rollout_s);
+    m.insert("epoch_update_s".into(), epoch.update_s);
     Ok(m)
 }

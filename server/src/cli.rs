@@ -11,7 +11,7 @@ use serde_json::json;
 use tr2_core::controller::{Controller, PolicyController, RandomController};
 use tr2_core::env::Dynamics;
 use tr2_core::model::checkpoint::Checkpoint;
-use tr2_core::rollout::{self, EpisodeOptions};
+use tr2_core::rollout::{self, EpisodeOptions, PoolSpec};
 use tr2_core::task;
 use tr2_core::traj_env::{TrajConfig, TrajectoryEnv};
 
@@ -176,6 +176,9 @@ struct EpisodeArgs {
     /// `--pool` alone means 1000, the reference's pool.
     #[arg(long, value_name = "N", num_args = 0..=1, default_missing_value = "1000")]
     pool: Option<usize>,
+    /// With --pool: plan variants per layout, as `env.pool_variants` trains on (0: all).
+    #[arg(long, default_value_t = 0, requires = "pool")]
+    pool_variants: usize,
     /// Box Pusher's dynamics, `rapier` or the reference's `physx`; defaults to the checkpoint's
     /// own (rapier for the oracle and unlabelled checkpoints).
     #[arg(long)]
@@ -207,7 +210,7 @@ impl EpisodeArgs {
             stride: self.stride,
             epsilon: self.epsilon,
             interventions,
-            pool: self.pool,
+            pool: self.pool.map(|layouts| PoolSpec { layouts, variants: self.pool_variants }),
             dynamics: self.dynamics,
         }
     }

@@ -4,6 +4,7 @@ pub mod bench;
 pub mod cli;
 pub mod http;
 pub mod jobs;
+pub mod registry;
 pub mod train;
 pub mod webbuild;
 pub mod ws;

@@ -25,6 +25,7 @@ pub fn pkg_dir(root: &Path) -> PathBuf {
 
 /// Compiles `tr2-web` to wasm (release, simd128) and generates its glue into `out`.
 pub fn build(root: &Path, out: &Path) -> Result<()> {
+    ensure_wasm_target(root)?;
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let status = Command::new(cargo)
         .args(["build", "--release", "--lib", "-p", "tr2-web", "--target", "wasm32-unknown-unknown"])
@@ -46,5 +47,29 @@ pub fn build(root: &Path, out: &Path) -> Result<()> {
         .omit_default_module_path(false)
         .generate(out)
         .with_context(|| format!("wasm-bindgen on {}", wasm.display()))?;
+    Ok(())
+}
+
+/// Adds the wasm32 target through rustup when the toolchain lacks it: rustup installs the targets
+/// of `rust-toolchain.toml` only when it installs the toolchain itself, so a machine whose
+/// toolchain came first has none, and `cargo run --release` must still work there.
+fn ensure_wasm_target(root: &Path) -> Result<()> {
+    const TARGET: &str = "wasm32-unknown-unknown";
+    let Ok(listed) = Command::new("rustup").args(["target", "list", "--installed"]).current_dir(root).output() else {
+        // No rustup (a distribution's toolchain): cargo's own error names the missing target.
+        return Ok(());
+    };
+    if String::from_utf8_lossy(&listed.stdout).lines().any(|l| l.trim() == TARGET) {
+        return Ok(());
+    }
+    eprintln!("adding the {TARGET} target through rustup (once) for the browser player");
+    let status = Command::new("rustup")
+        .args(["target", "add", TARGET])
+        .current_dir(root)
+        .status()
+        .context("running rustup target add")?;
+    if !status.success() {
+        bail!("`rustup target add {TARGET}` failed ({status}); run it by hand, then start tr2 again");
+    }
     Ok(())
 }

@@ -44,11 +44,22 @@ impl Block {
     }
 
     /// Splits `[B, T, E]` into per-head queries, keys and values `[B, H, T, E/H]`.
+    ///
+    /// The fused `qkv` weight is sliced, not its output: three `[E, E]` products on the flattened
+    /// tokens cost what one `[E, 3E]` does, and the backward pass then slices the small weight
+    /// instead of padding each output's gradient back to `3E` columns.
     fn qkv(&self, x: Tensor<3>) -> [Tensor<4>; 3] {
         let [b, t, e] = x.dims();
         let hd = e / self.heads;
-        let all = self.qkv.forward(self.ln1.forward(x));
-        [0, 1, 2].map(|i| all.clone().narrow(2, i * e, e).reshape([b, t, self.heads, hd]).swap_dims(1, 2))
+        let x = self.ln1.forward(x).reshape([b * t, e]);
+        let (w, bias) = (self.qkv.weight.val(), self.qkv.bias.as_ref().map(|b| b.val()));
+        [0, 1, 2].map(|i| {
+            let mut y = x.clone().matmul(w.clone().narrow(1, i * e, e));
+            if let Some(bias) = &bias {
+                y = y + bias.clone().narrow(0, i * e, e).unsqueeze_dim(0);
+            }
+            y.reshape([b, t, self.heads, hd]).swap_dims(1, 2)
+        })
     }
 
     /// Attention of `q [B, H, Tq, hd]` over `k, v [B, H, Tk, hd]` with additive `bias [B, 1, Tq, Tk]`.
@@ -58,7 +69,7 @@ impl Block {
         let scores = q.matmul(k.swap_dims(2, 3)).div_scalar((hd as f32).sqrt()) + bias;
         let weights = softmax(scores, 3);
         let out = weights.clone().matmul(v).swap_dims(1, 2).reshape([b, tq, h * hd]);
-        (self.proj.forward(out), weights)
+        (linear(&self.proj, out), weights)
     }
 
     /// Student attention when samples share plans: queries `q [N, H, k, hd]` over their plan's
@@ -100,12 +111,21 @@ impl Block {
         let out_own: Tensor<4> =
             (wo.reshape([n, h, k, k, 1]) * vs.reshape([n, h, 1, k, hd])).sum_dim(3).reshape([n, h, k, hd]);
         let out = (out_plan + out_own).swap_dims(1, 2).reshape([n, k, h * hd]);
-        (self.proj.forward(out), weights)
+        (linear(&self.proj, out), weights)
     }
 
     fn mlp(&self, x: Tensor<3>) -> Tensor<3> {
-        self.fc_out.forward(gelu(self.fc.forward(self.ln2.forward(x))))
+        linear(&self.fc_out, gelu(linear(&self.fc, self.ln2.forward(x))))
     }
+}
+
+/// `layer` applied to every token of `[B, T, I]`, as one `[B·T, I]` product: burn multiplies a
+/// 3-D input by a 2-D weight as B separate small products.
+fn linear(layer: &Linear, x: Tensor<3>) -> Tensor<3> {
+    let [b, t, i] = x.dims();
+    let y = layer.forward(x.reshape([b * t, i]));
+    let o = y.dims()[1];
+    y.reshape([b, t, o])
 }
 
 /// The plan tokens of a batch: `U` distinct plans, padded to the longest of them.
@@ -275,7 +295,7 @@ impl TokenEmbed {
             }
             None => values,
         };
-        let mut x = self.plan_enc.forward(values);
+        let mut x = linear(&self.plan_enc, values);
         if let Some(emb) = &self.timestep {
             x = x + emb.forward(timesteps);
         }
@@ -288,7 +308,7 @@ impl TokenEmbed {
             Some(n) => affine(frames, &n.frame_shift, &n.frame_scale),
             None => frames,
         };
-        self.ln_embed.forward(self.student_enc.forward(frames))
+        self.ln_embed.forward(linear(&self.student_enc, frames))
     }
 }
 

@@ -30,6 +30,18 @@ pub enum Arch {
     Sgc,
 }
 
+impl Arch {
+    /// The name configs use (`gpt2`, `lstm`, `gc`, `sgc`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Arch::Gpt2 => "gpt2",
+            Arch::Lstm => "lstm",
+            Arch::Gc => "gc",
+            Arch::Sgc => "sgc",
+        }
+    }
+}
+
 /// Every size of a translator policy (decisions.md, Models).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ModelConfig {

@@ -136,6 +136,10 @@ pub struct EnvConfig {
     /// layout every episode.
     #[serde(default)]
     pub train_pool: usize,
+    /// Plan variants per pool layout; 0 (the default) keeps all of the planner's, as the
+    /// reference does. Fewer repeat each layout less (one variant each: layout `l` gets `l % 4`).
+    #[serde(default)]
+    pub pool_variants: usize,
     /// The physics' dynamics (Box Pusher: `rapier` or the reference's `physx`); a config without
     /// the field means `rapier`, what every run before the physics audit used.
     #[serde(default, skip_serializing_if = "Dynamics::is_rapier")]
@@ -306,6 +310,12 @@ pub struct EpochMetrics {
     /// Mean MSE of the actor's mean to the oracle's actions over the gradient steps (0 without `ppo.bc_coef`).
     #[serde(default)]
     pub bc_mse: f64,
+    /// Seconds this epoch spent collecting experience.
+    #[serde(default)]
+    pub rollout_s: f64,
+    /// Seconds this epoch spent in the update.
+    #[serde(default)]
+    pub update_s: f64,
 }
 
 /// Policy inputs of a set of envs, as plain vectors.
@@ -512,6 +522,7 @@ impl Trainer {
             self.net = self.net.clone().with_log_std(Tensor::from_data(log_std, &self.device));
         }
         let (buffer, plans, stats) = self.collect()?;
+        let rollout_s = start.elapsed().as_secs_f64();
         let update = self.update(buffer, &plans)?;
         self.epoch += 1;
         self.env_steps += self.cfg.ppo.steps_per_epoch as u64;
@@ -532,6 +543,8 @@ impl Trainer {
             explained_variance: update.explained_variance,
             wall_s: self.wall_s,
             bc_mse: update.bc_mse,
+            rollout_s,
+            update_s: secs - rollout_s,
         })
     }
 
@@ -557,7 +570,7 @@ impl Trainer {
         let layouts = self.cfg.env.train_pool;
         let variants = task::make(&self.cfg.task).ok()?.info().plan_variants;
         let stream = self.cfg.seed ^ 0x706f_6f6c ^ (self.epoch as u64).wrapping_mul(0xd6e8_feb8_6659_fd93);
-        (layouts > 0).then(|| (Pool::new(layouts, variants), crate::rng(stream)))
+        (layouts > 0).then(|| (Pool::new(layouts, self.cfg.env.pool_variants, variants), crate::rng(stream)))
     }
 
     /// The env seed and plan variant of env `env`'s `episode`-th episode this epoch: a fresh
@@ -614,6 +627,8 @@ impl Trainer {
         let oracle_only: Vec<bool> = (0..m.act_dim).map(|a| p.bc_only && p.bc_dims.contains(&a)).collect();
         let mut stats = EpisodeStats::default();
         let mut ep_return = vec![0.0f64; n];
+        // Whether the last step's next values wait for this step's forward.
+        let mut pending_next = false;
         for _t in 0..steps {
             let inp = gather_inputs(m.model, &envs, &obs);
             buf.frames.extend_from_slice(&inp.frames);
@@ -636,6 +651,9 @@ impl Trainer {
                 }
                 buf.logp.push(lp);
                 buf.plan_id.push(plan_of_env[i]);
+                if pending_next {
+                    *buf.traj[i].next_values.last_mut().expect("a step was taken") = values[i];
+                }
                 buf.traj[i].values.push(values[i]);
             }
             buf.actions.extend_from_slice(&actions);
@@ -661,12 +679,20 @@ impl Trainer {
                     ended.push(i);
                 }
             }
-            // V(final obs) of ended episodes, with their old plans, before the envs reset.
-            let next_values = values_of(&net, &cache, &m, &envs, &obs, &infer);
-            for (tr, v) in buf.traj.iter_mut().zip(next_values) {
-                tr.next_values.push(v);
-            }
-            if !ended.is_empty() {
+            // V(s_{t+1}) is the next step's own value, which that step's forward computes from the
+            // same inputs and cache; only when an episode ends does its final observation need a
+            // forward of its own, with the old plans, before the envs reset.
+            if ended.is_empty() {
+                for tr in buf.traj.iter_mut() {
+                    tr.next_values.push(f32::NAN);
+                }
+                pending_next = true;
+            } else {
+                let next_values = values_of(&net, &cache, &m, &envs, &obs, &infer);
+                for (tr, v) in buf.traj.iter_mut().zip(next_values) {
+                    tr.next_values.push(v);
+                }
+                pending_next = false;
                 for &i in &ended {
                     episodes[i] += 1;
                     let (seed, variant) = self.episode_start(i, episodes[i], &mut pool);
@@ -681,7 +707,13 @@ impl Trainer {
                 // The value of the next step's observation is recomputed with the new plans next step.
             }
         }
-        // The epoch cut is a truncation: the last next_value is V(current obs), already stored.
+        // The epoch cut is a truncation: its next value is V(current obs).
+        if pending_next {
+            let last = values_of(&net, &cache, &m, &envs, &obs, &infer);
+            for (tr, v) in buf.traj.iter_mut().zip(last) {
+                *tr.next_values.last_mut().expect("a step was taken") = v;
+            }
+        }
         for tr in buf.traj.iter_mut() {
             if let Some(last) = tr.episode_end.last_mut() {
                 *last = true;

@@ -1,0 +1,153 @@
+//! The model registry, `static/models/index.json`: each task family's default policy, the
+//! PPO-only ones (`scratch`), and every shipped model with what it measured and how it was made.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
+use serde::{Deserialize, Serialize};
+use tr2_core::model::checkpoint::Checkpoint;
+use tr2_core::task;
+
+/// The registry file's name inside the models folder.
+pub const FILE: &str = "index.json";
+
+/// How a shipped policy was trained.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TrainedBy {
+    /// PPO alone, from a fresh initialisation (the paper's method).
+    Ppo,
+    /// PPO after a DAgger clone of the task's oracle (ours, not the paper's).
+    #[serde(rename = "ppo+warm-start")]
+    PpoWarmStart,
+    /// DAgger cloning of the oracle, no PPO update of the actor (ours).
+    Dagger,
+}
+
+/// One measured success rate.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Measured {
+    /// The task id evaluated.
+    pub task: String,
+    /// Fraction of episodes solved.
+    pub success_rate: f64,
+    /// Its standard error, `sqrt(p(1 − p)/n)`.
+    pub stderr: f64,
+    /// Episodes run.
+    pub episodes: usize,
+    /// First env seed (`tr2 eval --seed`).
+    pub seed: u64,
+    /// Whether the episodes ran on the training pool's layouts (`tr2 eval --pool`).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub pool: bool,
+}
+
+/// A shipped model.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Model {
+    /// A short name for people.
+    pub name: String,
+    /// The checkpoint, relative to the models folder.
+    pub path: String,
+    /// The task it was trained on.
+    pub task: String,
+    /// Its architecture (`gpt2`, `lstm`, `gc`, `sgc`).
+    pub model: String,
+    /// How it was trained.
+    pub trained_by: TrainedBy,
+    /// Env steps of PPO that trained it (its run's `progress.json`; DAgger rounds are not counted).
+    pub env_steps: u64,
+    /// Its measured success rates, one per (task, seeds, pool) evaluated.
+    pub results: Vec<Measured>,
+    /// The command that made it.
+    pub command: String,
+}
+
+/// The whole registry.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Registry {
+    /// Task family (or task id) → the default policy's path.
+    pub default: BTreeMap<String, String>,
+    /// Task family → the PPO-only policy's path.
+    pub scratch: BTreeMap<String, String>,
+    /// Every shipped model.
+    pub models: Vec<Model>,
+}
+
+/// The family a task id belongs to: `box-pusher`, `couch` or `stack`; other ids are their own.
+pub fn family(task_id: &str) -> &str {
+    ["box-pusher", "couch", "stack"].into_iter().find(|f| task_id.starts_with(f)).unwrap_or(task_id)
+}
+
+impl Registry {
+    /// Reads `index.json` from `models_dir`.
+    pub fn load(models_dir: &Path) -> Result<Self> {
+        let path = models_dir.join(FILE);
+        let text = std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+        serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
+    }
+
+    /// The entry for `path`, if it is registered.
+    pub fn model(&self, path: &str) -> Option<&Model> {
+        self.models.iter().find(|m| m.path == path)
+    }
+
+    /// Checks that every default and scratch path is a registered model of that family, and that
+    /// every model's checkpoint loads and fits its task.
+    pub fn check(&self, models_dir: &Path) -> Result<()> {
+        for (key, path) in self.default.iter().chain(&self.scratch) {
+            let Some(m) = self.model(path) else { bail!("{key} → {path} is not listed in models") };
+            if family(&m.task) != key.as_str() && m.task != *key {
+                bail!("{key} → {path} was trained on {}, another family", m.task);
+            }
+        }
+        for (key, path) in &self.scratch {
+            if self.model(path).is_some_and(|m| m.trained_by != TrainedBy::Ppo) {
+                bail!("scratch {key} → {path} was not trained by PPO alone");
+            }
+        }
+        for m in &self.models {
+            let file = models_dir.join(&m.path);
+            let ck = Checkpoint::load(&file, &crate::bench::device())
+                .with_context(|| format!("loading {}", file.display()))?;
+            ck.check_task(task::make(&m.task)?.as_ref()).with_context(|| format!("{} on {}", m.path, m.task))?;
+            if ck.header.model.model.name() != m.model {
+                bail!("{} is a {} checkpoint, registered as {}", m.path, ck.header.model.model.name(), m.model);
+            }
+            for r in &m.results {
+                task::make(&r.task).with_context(|| format!("{}: result for unknown task {}", m.path, r.task))?;
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn models_dir() -> std::path::PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../static/models")
+    }
+
+    #[test]
+    fn every_registered_model_loads_and_fits_its_task() {
+        let reg = Registry::load(&models_dir()).unwrap();
+        reg.check(&models_dir()).unwrap();
+        for family in ["box-pusher", "couch", "stack"] {
+            assert!(reg.default.contains_key(family), "no default for {family}");
+            assert!(reg.scratch.contains_key(family), "no PPO-only model for {family}");
+        }
+    }
+
+    #[test]
+    fn a_path_outside_the_models_list_is_refused() {
+        let mut reg = Registry::load(&models_dir()).unwrap();
+        reg.default.insert("box-pusher".into(), "nowhere/latest.safetensors".into());
+        assert!(reg.check(&models_dir()).is_err());
+    }
+}
