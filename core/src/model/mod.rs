@@ -106,6 +106,9 @@ pub struct InputNorm {
     pub frame_scale: Vec<f32>,
 }
 
+/// Most parameters a model may hold (actor and critic): 64 MiB of f32, a checkpoint's size limit.
+pub const MAX_PARAMS: u128 = 16 << 20;
+
 impl InputNorm {
     /// Checks the lengths against the model's and that every scale is finite and positive.
     pub fn validate(&self, plan_dim: usize, frame_dim: usize) -> Result<(), String> {
@@ -182,6 +185,17 @@ impl ModelConfig {
         self.obs_dim + if self.prev_action { self.act_dim } else { 0 }
     }
 
+    /// An upper bound on the parameters of actor and critic together, computed without
+    /// allocating: what [`Self::validate`] bounds before anything builds the networks.
+    pub fn params_bound(&self) -> u128 {
+        let (e, h) = (self.embed as u128, self.head_hidden as u128);
+        let dims = (self.plan_dim + self.frame_dim() + self.flat_dim + self.act_dim) as u128;
+        // Encoders and timestep embeddings, blocks (qkv, proj, mlp, norms), heads with two hidden layers.
+        let body = (dims + 1024 + 16) * e + self.layers as u128 * (12 * e * e + 16 * e);
+        let head = (e + dims) * h + h * h + 4 * h + dims;
+        2 * (body + head) + self.max_len as u128 * e
+    }
+
     /// Checks the sizes; the message names the offending field.
     pub fn validate(&self) -> Result<(), String> {
         let positive = [
@@ -197,6 +211,13 @@ impl ModelConfig {
         ];
         if let Some((name, _)) = positive.iter().find(|(_, v)| *v == 0) {
             return Err(format!("model.{name} must be at least 1"));
+        }
+        let params = self.params_bound();
+        if params > MAX_PARAMS {
+            return Err(format!(
+                "the model would hold about {params} parameters, the most is {MAX_PARAMS} (lower model.embed, \
+                 model.layers, model.head_hidden or model.max_len)"
+            ));
         }
         if !self.embed.is_multiple_of(self.heads) {
             return Err(format!("model.embed ({}) must be divisible by model.heads ({})", self.embed, self.heads));

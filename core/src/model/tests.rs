@@ -401,6 +401,12 @@ fn bad_checkpoints_are_refused_with_typed_errors() {
         CheckpointError::Layout(_)
     ));
     assert!(matches!(load(&with_header(&bytes, |h| h["model"]["heads"] = 3.into())), CheckpointError::Layout(_)));
+    // A header that claims a huge model is refused before anything is allocated for it.
+    let huge = with_header(&bytes, |h| {
+        h["model"]["embed"] = (1u64 << 20).into();
+        h["model"]["heads"] = 1.into();
+    });
+    assert!(matches!(load(&huge), CheckpointError::Layout(m) if m.contains("parameters")));
     // Wrong shapes: the header claims a wider model than the weights.
     assert!(matches!(load(&with_header(&bytes, |h| h["model"]["embed"] = 64.into())), CheckpointError::Tensors(_)));
     // Missing tensors: the header wants timestep embeddings the file lacks, and vice versa.

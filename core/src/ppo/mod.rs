@@ -222,6 +222,16 @@ impl TrainConfig {
         if p.n_envs == 0 || p.steps_per_epoch == 0 || p.minibatch == 0 || p.passes == 0 {
             return Err("ppo.n_envs, ppo.steps_per_epoch, ppo.minibatch and ppo.passes must be at least 1".into());
         }
+        // Upper bounds, so that a config (from a file or a web form) cannot exhaust the machine.
+        let bounded = [
+            ("ppo.n_envs", p.n_envs, MAX_ENVS),
+            ("ppo.steps_per_epoch", p.steps_per_epoch, MAX_STEPS_PER_EPOCH),
+            ("ppo.passes", p.passes, MAX_PASSES),
+            ("validation.episodes", v.episodes, MAX_VALIDATION_EPISODES),
+        ];
+        if let Some((name, got, most)) = bounded.iter().find(|(_, got, most)| got > most) {
+            return Err(format!("{name} is {got}, the most is {most}"));
+        }
         if !p.steps_per_epoch.is_multiple_of(p.n_envs) {
             return Err(format!(
                 "ppo.steps_per_epoch ({}) must be divisible by ppo.n_envs ({})",
@@ -317,6 +327,15 @@ pub struct EpochMetrics {
     #[serde(default)]
     pub update_s: f64,
 }
+
+/// Most parallel envs a training config may ask for.
+pub const MAX_ENVS: usize = 256;
+/// Most env steps an epoch may collect (the rollout buffer holds them all).
+pub const MAX_STEPS_PER_EPOCH: usize = 1 << 20;
+/// Most passes over an epoch's buffer.
+pub const MAX_PASSES: usize = 100;
+/// Most episodes one validation may run.
+pub const MAX_VALIDATION_EPISODES: usize = 10_000;
 
 /// Policy inputs of a set of envs, as plain vectors.
 pub struct Inputs {
@@ -1277,7 +1296,12 @@ mod tests {
         bad.validate().unwrap();
         let bad = TrainConfig { ppo: PpoConfig { bc_coef: f32::NAN, ..PpoConfig::default() }, ..good.clone() };
         assert!(bad.validate().unwrap_err().contains("ppo.bc_coef"));
-        let bad = TrainConfig { model: ModelConfig { flat_dim: 7, ..ModelConfig::box_pusher(Arch::Gc) }, ..good };
+        let bad = TrainConfig { model: ModelConfig { flat_dim: 7, ..ModelConfig::box_pusher(Arch::Gc) }, ..good.clone() };
         assert!(bad.validate().unwrap_err().contains("model.flat_dim"));
+        // Sizes that would exhaust the machine are refused before anything is built.
+        let huge = ModelConfig { embed: 1 << 20, heads: 1, ..good.model.clone() };
+        assert!(TrainConfig { model: huge, ..good.clone() }.validate().unwrap_err().contains("parameters"));
+        let many = PpoConfig { n_envs: 1 << 20, steps_per_epoch: 1 << 20, ..PpoConfig::default() };
+        assert!(TrainConfig { ppo: many, ..good }.validate().unwrap_err().contains("ppo.n_envs"));
     }
 }

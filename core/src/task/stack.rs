@@ -83,6 +83,33 @@ pub enum LayoutError {
     /// A goal outside the build area or below the table.
     #[error("goal {0} must be finite, within 0.3 m of the table centre and at least one half-block high")]
     Outside(usize),
+    /// The first goal leaves no room for the blocks' spawn area beside it.
+    #[error(
+        "the first goal must stand at least {SPAWN_CLEARANCE} m from some point of the spawn area \
+         x ∈ [-0.02, 0], y ∈ [-0.14, -0.09]; move it away from there"
+    )]
+    NoSpawnRoom,
+}
+
+/// Custom layouts spawn their blocks in `x ∈ [-0.02, 0]`, `y ∈ [CUSTOM_SPAWN_Y[0], + CUSTOM_SPAWN_Y[1]]`.
+const CUSTOM_SPAWN_Y: [f32; 2] = [-0.14, 0.05];
+
+/// How far a spawned block must stand from the first goal's column (3 block widths).
+const SPAWN_CLEARANCE: f32 = 0.1202;
+
+/// Spawn draws before the sampler settles on the farthest corner of the spawn area.
+const SPAWN_TRIES: usize = 1000;
+
+/// The corner of the spawn area `x ∈ [-0.02, 0]`, `y ∈ [y0, y0 + dy]` farthest from `origin`.
+fn farthest_spawn_corner(origin: [f32; 2], spawn_y: [f32; 2]) -> [f32; 2] {
+    let x = if (origin[0] - -0.02).abs() > origin[0].abs() { -0.02 } else { 0.0 };
+    let (y0, y1) = (spawn_y[0], spawn_y[0] + spawn_y[1]);
+    let y = if (origin[1] - y0).abs() > (origin[1] - y1).abs() { y0 } else { y1 };
+    [x, y]
+}
+
+fn dist2(a: [f32; 2], b: [f32; 2]) -> f32 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
 }
 
 /// Checks a person's goal layout.
@@ -99,6 +126,12 @@ pub fn check_layout(goals: &[[f32; 3]]) -> Result<(), LayoutError> {
         if !ok {
             return Err(LayoutError::Outside(i));
         }
+    }
+    // The spawn sampler draws until a point clears the first goal; where only a sliver of the
+    // spawn area does, it would draw (nearly) for ever. Ask for a margin beyond the clearance.
+    let origin = [goals[0][0], goals[0][1]];
+    if dist2(farthest_spawn_corner(origin, CUSTOM_SPAWN_Y), origin) < SPAWN_CLEARANCE + 0.01 {
+        return Err(LayoutError::NoSpawnRoom);
     }
     Ok(())
 }
@@ -275,18 +308,19 @@ impl StackTask {
                         }
                         (o, goals, [-0.12, 0.02])
                     }
-                    Build::Custom(goals) => ([goals[0][0], goals[0][1]], goals.clone(), [-0.14, 0.05]),
+                    Build::Custom(goals) => ([goals[0][0], goals[0][1]], goals.clone(), CUSTOM_SPAWN_Y),
                     _ => unreachable!("training builds are drawn above"),
                 };
                 let spawns = goals
                     .iter()
                     .map(|_| {
-                        loop {
-                            let p = [-0.02 + 0.02 * u(0.0, 1.0), spawn_y[0] + spawn_y[1] * u(0.0, 1.0)];
-                            if ((p[0] - origin[0]).powi(2) + (p[1] - origin[1]).powi(2)).sqrt() >= 0.1202 {
-                                break [p[0], p[1], 0.02];
-                            }
-                        }
+                        let p = (0..SPAWN_TRIES)
+                            .map(|_| [-0.02 + 0.02 * u(0.0, 1.0), spawn_y[0] + spawn_y[1] * u(0.0, 1.0)])
+                            .find(|&p| dist2(p, origin) >= SPAWN_CLEARANCE)
+                            // Bounded, so that no layout can stall a reset; `check_layout` keeps
+                            // custom layouts far from this fallback.
+                            .unwrap_or_else(|| farthest_spawn_corner(origin, spawn_y));
+                        [p[0], p[1], 0.02]
                     })
                     .collect();
                 let release = if matches!(build, Build::Tower(_)) { TOWER_RELEASE } else { PYRAMID_RELEASE };
@@ -487,6 +521,9 @@ mod tests {
         }
         assert!(check_layout(&[[0.0, 0.0, 0.02], [0.0, 0.0, f32::NAN]]) == Err(LayoutError::Outside(1)));
         assert!(check_layout(&[]) == Err(LayoutError::Empty));
+        // The layout that once hung the spawn sampler: its first goal sits by the spawn area.
+        assert!(check_layout(&[[-0.01, -0.115, 0.02]]) == Err(LayoutError::NoSpawnRoom));
+        assert!(check_layout(&[[0.07, 0.0, 0.02], [0.07, 0.0, 0.06]]).is_ok());
     }
 
     /// A tower's plan releases its block 2 cm lower than a pyramid's (the reference's
