@@ -739,9 +739,15 @@ async function loadCheckpointList() {
   sel.innerHTML = '<option value="oracle">oracle (scripted)</option>';
   // A policy trained on one task of a family runs on all of them (a stack-train policy builds towers).
   const family = (id) => id.split("-")[0];
-  for (const c of rows.filter((r) => !r.error && family(r.task) === family($("task").value))) {
+  // The server lists the registry first (each family's default leading), then this server's runs.
+  const task = $("task").value;
+  for (const c of rows.filter((r) => !r.error && family(r.task) === family(task))) {
     const o = document.createElement("option");
-    o.value = c.name; o.textContent = `${c.name} (${c.model})`;
+    o.value = c.name;
+    const measured = (c.results || []).find((r) => r.task === task && !r.pool);
+    const rate = measured ? ` — ${(100 * measured.success_rate).toFixed(1)}% on ${task} (${measured.episodes} ep.)` : "";
+    o.textContent = c.label ? `${c.default ? "★ " : ""}${c.label}${rate}` : `${c.name} (${c.model})`;
+    o.title = c.name;
     sel.appendChild(o);
   }
   if ([...sel.options].some((o) => o.value === keep)) sel.value = keep;

@@ -80,8 +80,22 @@ fn tasks_plans_and_the_ui_are_served() {
     let (status, html) = get(addr, "/");
     assert_eq!(status, 200);
     assert!(html.contains("tr2 workbench"));
-    let (status, _) = get(addr, "/api/checkpoints");
+    // A layout whose first goal crowds the spawn area is refused, not left to hang a worker.
+    let (status, v) =
+        post(addr, "/api/plan", &json!({"task": "stack-custom:[[-0.01,-0.115,0.02]]", "seed": 1}).to_string());
+    assert_eq!(status, 422, "{v}");
+    // The player's list is the registry, defaults first, each with its name and measured success.
+    let (status, cks) = get_json(addr, "/api/checkpoints");
     assert_eq!(status, 200);
+    let rows = cks.as_array().unwrap();
+    let first_policy = |family: &str| rows.iter().find(|r| r["task"].as_str().unwrap_or_default().starts_with(family));
+    for family in ["box-pusher", "couch", "stack"] {
+        let first = first_policy(family).unwrap_or_else(|| panic!("no {family} policy in {cks}"));
+        assert_eq!(first["default"], true, "{family}: {first}");
+        assert!(first["label"].as_str().is_some_and(|l| !l.is_empty()), "{first}");
+        assert!(!first["results"].as_array().unwrap().is_empty(), "{first}");
+    }
+    assert_eq!(first_policy("box-pusher").unwrap()["name"], "box-pusher-gpt2-warm/best_return.safetensors");
 }
 
 #[test]

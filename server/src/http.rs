@@ -17,7 +17,7 @@ use serde_json::{Value, json};
 use tower_http::services::ServeDir;
 use tower_http::timeout::TimeoutLayer;
 use tr2_core::controller::PolicyController;
-use tr2_core::model::checkpoint::{Checkpoint, MAX_BYTES};
+use tr2_core::model::checkpoint::{Checkpoint, MAX_BYTES, read_header_file};
 use tr2_core::plan::MAX_PLAN_POINTS;
 use tr2_core::player::Player;
 use tr2_core::ppo::EpochMetrics;
@@ -26,6 +26,7 @@ use tr2_core::task;
 use tr2_core::traj_env::{TrajConfig, TrajectoryEnv};
 
 use crate::jobs::{JobInfo, JobSpec, Jobs, valid_id};
+use crate::registry::{self, Registry};
 
 /// Largest request body accepted.
 pub const MAX_BODY: usize = 1 << 20;
@@ -243,6 +244,7 @@ async fn rollout(
     .map(Json)
 }
 
+/// Every `.safetensors` under `dir`, by path, with what its header says (the weights are not read).
 fn list_checkpoints(dir: &Path, root: &Path, out: &mut Vec<Value>) {
     let Ok(entries) = std::fs::read_dir(dir) else { return };
     let mut entries: Vec<_> = entries.filter_map(Result::ok).map(|e| e.path()).collect();
@@ -252,8 +254,7 @@ fn list_checkpoints(dir: &Path, root: &Path, out: &mut Vec<Value>) {
             list_checkpoints(&path, root, out);
         } else if path.extension().is_some_and(|x| x == "safetensors") {
             let name = path.strip_prefix(root).unwrap_or(&path).to_string_lossy().replace('\\', "/");
-            let header = Checkpoint::load(&path, &crate::bench::device()).map(|c| c.header);
-            out.push(match header {
+            out.push(match read_header_file(&path) {
                 Ok(h) => json!({"name": name, "task": h.task, "model": h.model.model, "extra": h.extra}),
                 Err(e) => json!({"name": name, "error": e.to_string()}),
             });
@@ -261,12 +262,38 @@ fn list_checkpoints(dir: &Path, root: &Path, out: &mut Vec<Value>) {
     }
 }
 
+/// The registry's models, each family's default first, then its other models: the shipped
+/// policies the player offers. Without a registry, every checkpoint under `dir`.
+fn registered_checkpoints(dir: &Path) -> Vec<Value> {
+    let Ok(reg) = Registry::load(dir) else {
+        let mut rows = Vec::new();
+        list_checkpoints(dir, dir, &mut rows);
+        return rows;
+    };
+    let mut models: Vec<&registry::Model> = reg.models.iter().collect();
+    let is_default = |m: &registry::Model| reg.default.values().any(|p| *p == m.path);
+    models.sort_by_key(|m| !is_default(m));
+    models
+        .into_iter()
+        .map(|m| {
+            let mut row = json!({
+                "name": m.path, "label": m.name, "task": m.task, "model": m.model,
+                "trained_by": m.trained_by, "results": m.results, "default": is_default(m),
+                "scratch": reg.scratch.values().any(|p| *p == m.path),
+            });
+            if let Err(e) = read_header_file(&dir.join(&m.path)) {
+                row["error"] = json!(e.to_string());
+            }
+            row
+        })
+        .collect()
+}
+
 async fn checkpoints(State(state): State<Arc<AppState>>) -> ApiResult<Json<Value>> {
     let dir = state.jobs.models_dir().to_path_buf();
     let runs = state.jobs.runs_dir().to_path_buf();
     let rows = tokio::task::spawn_blocking(move || {
-        let mut rows = Vec::new();
-        list_checkpoints(&dir, &dir, &mut rows);
+        let mut rows = registered_checkpoints(&dir);
         let mut trained = Vec::new();
         list_checkpoints(&runs, &runs, &mut trained);
         for mut row in trained {

@@ -183,6 +183,33 @@ fn read_header(bytes: &[u8]) -> Result<CheckpointHeader, CheckpointError> {
         .as_ref()
         .and_then(|m| m.get(HEADER_KEY))
         .ok_or_else(|| CheckpointError::Corrupt("no tr2 header in the metadata".into()))?;
+    parse_header(text)
+}
+
+/// Reads only the header of a checkpoint file: its first bytes, never the weights. For listings;
+/// [`Checkpoint::load`] still validates everything before a policy runs.
+pub fn read_header_file(path: &Path) -> Result<CheckpointHeader, CheckpointError> {
+    use std::io::Read;
+    let mut file = std::fs::File::open(path)?;
+    let mut len = [0u8; 8];
+    file.read_exact(&mut len).map_err(|_| CheckpointError::Corrupt("shorter than a safetensors header".into()))?;
+    let n = u64::from_le_bytes(len);
+    if n > MAX_BYTES as u64 {
+        return Err(CheckpointError::Corrupt(format!("a safetensors header of {n} bytes")));
+    }
+    let mut head = vec![0u8; n as usize];
+    file.read_exact(&mut head).map_err(|_| CheckpointError::Corrupt("truncated inside its header".into()))?;
+    let outer: serde_json::Value =
+        serde_json::from_slice(&head).map_err(|e| CheckpointError::Corrupt(e.to_string()))?;
+    let text = outer
+        .get("__metadata__")
+        .and_then(|m| m.get(HEADER_KEY))
+        .and_then(|t| t.as_str())
+        .ok_or_else(|| CheckpointError::Corrupt("no tr2 header in the metadata".into()))?;
+    parse_header(text)
+}
+
+fn parse_header(text: &str) -> Result<CheckpointHeader, CheckpointError> {
     let value: serde_json::Value = serde_json::from_str(text).map_err(|e| CheckpointError::Corrupt(e.to_string()))?;
     let found = value.get("format_version").and_then(|v| v.as_u64()).unwrap_or(0) as u32;
     if found != FORMAT_VERSION {

@@ -377,6 +377,12 @@ fn checkpoints_round_trip_through_files_and_bytes() {
     let names = ["agent_x", "agent_y", "box_x", "box_y"];
     back.check_layout(&names, &names, 2).unwrap();
     assert!(matches!(back.check_layout(&names[..3], &names, 2), Err(CheckpointError::Layout(_))));
+    // The header alone reads from the file's first bytes, and a file cut inside it is refused.
+    assert_eq!(checkpoint::read_header_file(&path).unwrap(), ck.header);
+    let bytes = std::fs::read(&path).unwrap();
+    let cut = dir.join("cut.safetensors");
+    std::fs::write(&cut, &bytes[..40]).unwrap();
+    assert!(matches!(checkpoint::read_header_file(&cut), Err(CheckpointError::Corrupt(_))));
     std::fs::remove_dir_all(&dir).ok();
 }
 

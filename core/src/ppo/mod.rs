@@ -1296,7 +1296,8 @@ mod tests {
         bad.validate().unwrap();
         let bad = TrainConfig { ppo: PpoConfig { bc_coef: f32::NAN, ..PpoConfig::default() }, ..good.clone() };
         assert!(bad.validate().unwrap_err().contains("ppo.bc_coef"));
-        let bad = TrainConfig { model: ModelConfig { flat_dim: 7, ..ModelConfig::box_pusher(Arch::Gc) }, ..good.clone() };
+        let bad =
+            TrainConfig { model: ModelConfig { flat_dim: 7, ..ModelConfig::box_pusher(Arch::Gc) }, ..good.clone() };
         assert!(bad.validate().unwrap_err().contains("model.flat_dim"));
         // Sizes that would exhaust the machine are refused before anything is built.
         let huge = ModelConfig { embed: 1 << 20, heads: 1, ..good.model.clone() };
