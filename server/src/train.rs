@@ -70,12 +70,64 @@ struct Best {
     best_validation: Option<f64>,
 }
 
-/// Writes `bytes` to `path` atomically (temp file, then rename).
+/// Writes `bytes` to `path` atomically and durably (temp file, fsync, then rename).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
+    let mut file = std::fs::File::create(&tmp).with_context(|| format!("writing {}", tmp.display()))?;
+    file.write_all(bytes).and_then(|()| file.sync_all()).with_context(|| format!("writing {}", tmp.display()))?;
     std::fs::rename(&tmp, path).with_context(|| format!("renaming to {}", path.display()))?;
     Ok(())
+}
+
+/// What `--resume` reads besides `progress.json`: the weights and the optimiser state. Each epoch
+/// writes them under these names with [`NEXT`] appended, commits `progress.json`, and only then
+/// renames them into place, so that a run killed anywhere resumes from one consistent epoch.
+const RESUME_STATE: [&str; 2] = ["latest.safetensors", "optimizer.bin"];
+const NEXT: &str = ".next";
+
+fn next_path(dir: &Path, name: &str) -> PathBuf {
+    dir.join(format!("{name}{NEXT}"))
+}
+
+/// Moves the committed epoch's resume state into place.
+fn promote(dir: &Path) -> Result<()> {
+    for name in RESUME_STATE {
+        let next = next_path(dir, name);
+        if next.exists() {
+            std::fs::rename(&next, dir.join(name)).with_context(|| format!("renaming {}", next.display()))?;
+        }
+    }
+    Ok(())
+}
+
+/// The epoch a checkpoint file's header records (`extra.epoch`).
+fn checkpoint_epoch(path: &Path) -> Option<u64> {
+    tr2_core::model::checkpoint::read_header_file(path).ok()?.extra.get("epoch")?.as_u64()
+}
+
+/// Before a resume: finishes a save that `progress.json` committed, or drops one it did not, and
+/// refuses weights that are not the committed epoch's.
+fn recover(dir: &Path, epoch: usize) -> Result<()> {
+    let next = next_path(dir, RESUME_STATE[0]);
+    if next.exists() {
+        if checkpoint_epoch(&next) == Some(epoch as u64) {
+            promote(dir)?;
+        } else {
+            for name in RESUME_STATE {
+                let _ = std::fs::remove_file(next_path(dir, name));
+            }
+        }
+    }
+    let latest = dir.join(RESUME_STATE[0]);
+    match checkpoint_epoch(&latest) {
+        // Epoch 0 (a warm start's critic-only state) and headers without the field predate the check.
+        Some(e) if e != epoch as u64 && epoch > 0 => bail!(
+            "{} holds epoch {e} but progress.json commits epoch {epoch}: the run was stopped while saving, \
+             before this build's save order; start it again from another run's checkpoint with --init-from",
+            latest.display()
+        ),
+        _ => Ok(()),
+    }
 }
 
 const CSV_HEADER: &str = "epoch,env_steps,sps,return_mean,success_rate,match_frac,policy_loss,value_loss,approx_kl,clipfrac,entropy,explained_variance,wall_s,bc_mse";
@@ -139,6 +191,7 @@ pub fn train(args: &TrainArgs, out: &mut dyn Write, stop: Arc<AtomicBool>, on_ep
         let progress: Progress = serde_json::from_slice(
             &std::fs::read(dir.join("progress.json")).context("no progress.json: nothing to resume")?,
         )?;
+        recover(dir, progress.epoch)?;
         let latest = std::fs::read(dir.join("latest.safetensors"))?;
         let optim = std::fs::read(dir.join("optimizer.bin"))?;
         let best: Best =
@@ -193,7 +246,8 @@ pub fn train(args: &TrainArgs, out: &mut dyn Write, stop: Arc<AtomicBool>, on_ep
         let extra = serde_json::json!({"epoch": m.epoch, "env_steps": m.env_steps, "return_mean": m.return_mean, "success_rate": m.success_rate, "seed": trainer.config().seed});
         let ck = trainer.checkpoint(extra)?;
         let bytes = ck.to_bytes()?;
-        write_atomic(&dir.join("latest.safetensors"), &bytes)?;
+        write_atomic(&next_path(dir, RESUME_STATE[0]), &bytes)?;
+        write_atomic(&next_path(dir, RESUME_STATE[1]), &trainer.optimizer_bytes().map_err(anyhow::Error::msg)?)?;
         if best.best_return.is_none_or(|b| m.return_mean > b) {
             best.best_return = Some(m.return_mean);
             write_atomic(&dir.join("best_return.safetensors"), &bytes)?;
@@ -213,8 +267,9 @@ pub fn train(args: &TrainArgs, out: &mut dyn Write, stop: Arc<AtomicBool>, on_ep
             }
         }
         write_atomic(&dir.join("best.json"), &serde_json::to_vec(&best)?)?;
-        write_atomic(&dir.join("optimizer.bin"), &trainer.optimizer_bytes().map_err(anyhow::Error::msg)?)?;
+        // The commit point: a resume continues from this epoch, and finishes the renames below.
         write_atomic(&dir.join("progress.json"), &serde_json::to_vec(&trainer.progress())?)?;
+        promote(dir)?;
         on_epoch(&m, &ck);
         bar.set_position(m.epoch as u64);
         let mut msg = format!(
@@ -347,6 +402,39 @@ mod tests {
     fn err(overrides: &[&str]) -> String {
         let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
         format!("{:#}", load_config(&config(), &o, None).unwrap_err())
+    }
+
+    #[test]
+    fn a_save_cut_short_resumes_from_one_consistent_epoch() {
+        let cfg =
+            load_config(&Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/box-pusher-gc.toml"), &[], None).unwrap();
+        let trainer = Trainer::new(cfg, &crate::bench::device()).unwrap();
+        let bytes = |epoch: u64| trainer.checkpoint(serde_json::json!({"epoch": epoch})).unwrap().to_bytes().unwrap();
+        let dir = std::env::temp_dir().join(format!("tr2-recover-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let state = |latest: u64, next: Option<u64>| {
+            write_atomic(&dir.join("latest.safetensors"), &bytes(latest)).unwrap();
+            write_atomic(&dir.join("optimizer.bin"), b"old").unwrap();
+            if let Some(e) = next {
+                write_atomic(&next_path(&dir, "latest.safetensors"), &bytes(e)).unwrap();
+                write_atomic(&next_path(&dir, "optimizer.bin"), b"new").unwrap();
+            }
+        };
+        // Killed before progress.json committed epoch 4: epoch 3 stands, the new files go.
+        state(3, Some(4));
+        recover(&dir, 3).unwrap();
+        assert_eq!(checkpoint_epoch(&dir.join("latest.safetensors")), Some(3));
+        assert_eq!(std::fs::read(dir.join("optimizer.bin")).unwrap(), b"old");
+        assert!(!next_path(&dir, "latest.safetensors").exists());
+        // Killed after the commit, before the renames: they are finished.
+        state(3, Some(4));
+        recover(&dir, 4).unwrap();
+        assert_eq!(checkpoint_epoch(&dir.join("latest.safetensors")), Some(4));
+        assert_eq!(std::fs::read(dir.join("optimizer.bin")).unwrap(), b"new");
+        // Weights ahead of the commit, as the old save order could leave them, are refused.
+        state(5, None);
+        assert!(format!("{:#}", recover(&dir, 4).unwrap_err()).contains("progress.json commits epoch 4"));
+        std::fs::remove_dir_all(&dir).ok();
     }
 
     #[test]

@@ -36,6 +36,25 @@ pub fn gae(t: &Trajectory, gamma: f32, lambda: f32) -> (Vec<f32>, Vec<f32>) {
     (adv, ret)
 }
 
+/// Discounted reward-to-go per step, each episode's tail bootstrapped from `next_values` where
+/// it was truncated (0 where it terminated): the GAE return at λ = 1.
+pub fn reward_to_go(t: &Trajectory, gamma: f32) -> Vec<f32> {
+    let mut ret = vec![0.0f32; t.rewards.len()];
+    let mut next = 0.0f32;
+    for i in (0..t.rewards.len()).rev() {
+        let tail = if t.terminated[i] {
+            0.0
+        } else if t.episode_end[i] {
+            t.next_values[i]
+        } else {
+            next
+        };
+        ret[i] = t.rewards[i] + gamma * tail;
+        next = ret[i];
+    }
+    ret
+}
+
 /// `(x - mean) / (std + 1e-8)` with the population standard deviation.
 pub fn normalize(x: &mut [f32]) {
     if x.is_empty() {
@@ -124,6 +143,17 @@ mod tests {
         // A terminal step does not bootstrap.
         let term = Trajectory { terminated: vec![false, true, false], ..t.clone() };
         assert!((gae(&term, g, l).0[1] - (2.0 - 1.0)).abs() < 1e-6);
+        // The reference's target: discounted rewards to each cut, then V(final obs) there.
+        let rtg = reward_to_go(&t, g);
+        let want = [1.0 + g * (2.0 + g * 4.0), 2.0 + g * 4.0, 3.0 + g * 6.0];
+        for (r, w) in rtg.iter().zip(want) {
+            assert!((r - w).abs() < 1e-5, "{rtg:?} vs {want:?}");
+        }
+        assert!((reward_to_go(&term, g)[1] - 2.0).abs() < 1e-6);
+        // It is the GAE return at λ = 1, whatever the values.
+        for (a, b) in reward_to_go(&term, g).iter().zip(gae(&term, g, 1.0).1) {
+            assert!((a - b).abs() < 1e-5);
+        }
     }
 
     #[test]

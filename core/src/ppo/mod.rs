@@ -78,6 +78,22 @@ pub struct PpoConfig {
     /// that much noise undoes a precise grasp; unset keeps it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub start_log_std: Option<f32>,
+    /// What the critic regresses on: the GAE return `A + V` (default, decisions.md) or the
+    /// reference's discounted reward-to-go with the bootstrap at each episode's cut.
+    #[serde(default)]
+    pub value_target: ValueTarget,
+}
+
+/// The critic's regression target.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ValueTarget {
+    /// `A + V` with the advantages' λ.
+    #[default]
+    Gae,
+    /// `r_t + γ·r_{t+1} + …` to the episode's end, plus `γ^T·V(final obs)` where it was cut: the
+    /// reference's `discount_cumsum(r ++ [last_val], γ)` (spec/reference.md §5).
+    RewardToGo,
 }
 
 impl Default for PpoConfig {
@@ -100,6 +116,7 @@ impl Default for PpoConfig {
             bc_only: false,
             accumulate_grads: false,
             start_log_std: None,
+            value_target: ValueTarget::Gae,
         }
     }
 }
@@ -752,7 +769,11 @@ impl Trainer {
         let mut ret = vec![0.0f32; total];
         let mut values = vec![0.0f32; total];
         for (i, tr) in buf.traj.iter().enumerate() {
-            let (a, r) = math::gae(tr, p.gamma, p.lambda);
+            let (a, gae_return) = math::gae(tr, p.gamma, p.lambda);
+            let r = match p.value_target {
+                ValueTarget::Gae => gae_return,
+                ValueTarget::RewardToGo => math::reward_to_go(tr, p.gamma),
+            };
             for t in 0..steps {
                 adv[t * n + i] = a[t];
                 ret[t * n + i] = r[t];
