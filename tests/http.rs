@@ -270,6 +270,25 @@ fn an_eval_job_reports_the_oracle_success_rate() {
     assert_eq!(info["status"], "done", "{info}");
     assert_eq!(info["result"]["episodes"], 4);
     assert_eq!(info["result"]["successes"], 4);
+
+    // A cancelled eval stops within a chunk of episodes and reports no partial figure.
+    let spec = json!({"kind": "eval", "checkpoint": "oracle", "task": "stack-tower-6", "episodes": 1024, "seed": 0});
+    let (status, job) = post(addr, "/api/jobs", &spec.to_string());
+    assert_eq!(status, 201, "{job}");
+    let id = job["id"].as_str().unwrap();
+    let (status, _) = delete(addr, &format!("/api/jobs/{id}"));
+    assert_eq!(status, 200);
+    let started = std::time::Instant::now();
+    let info = loop {
+        let (_, info) = get_json(addr, &format!("/api/jobs/{id}"));
+        if info["status"] != "running" {
+            break info;
+        }
+        assert!(started.elapsed().as_secs() < 120, "the cancelled eval is still running: {info}");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    };
+    assert_eq!(info["status"], "cancelled", "{info}");
+    assert!(info["result"].is_null(), "{info}");
 }
 
 #[test]

@@ -21,6 +21,13 @@ use tr2_core::traj_env::TrajConfig;
 
 use crate::train::{TrainArgs, load_config, write_atomic};
 
+/// Episodes an eval job runs between checks of its cancel flag.
+const EVAL_CHUNK: usize = 16;
+
+/// What builds an eval job's controller for each env.
+type Controllers<'a> =
+    dyn Fn(&tr2_core::traj_env::TrajectoryEnv) -> Box<dyn tr2_core::controller::Controller> + Sync + 'a;
+
 /// Most `--set` overrides one job may carry.
 pub const MAX_OVERRIDES: usize = 32;
 /// Most episodes one eval job may run.
@@ -264,24 +271,40 @@ impl Jobs {
         std::fs::create_dir_all(&self.runs_dir).with_context(|| format!("creating {}", self.runs_dir.display()))?;
         let info = JobInfo { id: id.clone(), spec, status: JobStatus::Running, epoch: 0, result: None, error: None };
         let stop = Arc::new(AtomicBool::new(false));
+        // The folder first: a job is listed only once it has somewhere to write.
+        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
         self.lock().insert(id.clone(), Running { info: info.clone(), stop: stop.clone() });
-        std::fs::create_dir_all(&dir)?;
         self.publish_status(&info, &dir);
         let jobs = self.clone();
         let job = info.clone();
-        std::thread::Builder::new().name(format!("job {id}")).spawn(move || jobs.run(job, dir, stop))?;
+        if let Err(e) = std::thread::Builder::new().name(format!("job {id}")).spawn(move || jobs.run(job, dir, stop)) {
+            self.lock().remove(&id);
+            return Err(e).context("starting the job's thread");
+        }
         Ok(info)
     }
 
     fn run(self: Arc<Self>, mut info: JobInfo, dir: PathBuf, stop: Arc<AtomicBool>) {
-        let outcome = match info.spec.clone() {
-            JobSpec::Train { preset, overrides, seed } => self.train(&info.id, &preset, overrides, seed, &dir, &stop),
-            JobSpec::Eval { checkpoint, task, episodes, seed } => {
-                self.eval(&checkpoint, &task, episodes, seed).map(|r| {
-                    info.result = Some(r);
-                })
+        // A panic in a job (a bug, not bad input) must end it as failed, not leave it running.
+        let work = std::panic::AssertUnwindSafe(|| match info.spec.clone() {
+            JobSpec::Train { preset, overrides, seed } => {
+                self.train(&info.id, &preset, overrides, seed, &dir, &stop).map(|()| None)
             }
-        };
+            JobSpec::Eval { checkpoint, task, episodes, seed } => {
+                self.eval(&checkpoint, &task, episodes, seed, &stop).map(Some)
+            }
+        });
+        let outcome = std::panic::catch_unwind(work).unwrap_or_else(|panic| {
+            let why = panic
+                .downcast_ref::<String>()
+                .map(String::as_str)
+                .or_else(|| panic.downcast_ref::<&str>().copied())
+                .unwrap_or("no message");
+            Err(anyhow::anyhow!("the job panicked: {why}"))
+        });
+        let outcome = outcome.map(|result| {
+            info.result = result.flatten();
+        });
         info.epoch = crate::train::committed_epochs(&dir).unwrap_or(0);
         match outcome {
             Ok(()) if stop.load(Ordering::SeqCst) => info.status = JobStatus::Cancelled,
@@ -341,31 +364,52 @@ impl Jobs {
         })
     }
 
-    fn eval(&self, checkpoint: &str, task: &str, episodes: usize, seed: u64) -> Result<serde_json::Value> {
+    /// Runs an eval job in chunks of [`EVAL_CHUNK`] episodes, so that a cancel takes effect within
+    /// a chunk; a cancelled eval reports nothing (`None`).
+    fn eval(
+        &self,
+        checkpoint: &str,
+        task: &str,
+        episodes: usize,
+        seed: u64,
+        stop: &AtomicBool,
+    ) -> Result<Option<serde_json::Value>> {
         let opts = EpisodeOptions::default();
-        let report = if checkpoint == "oracle" {
-            let make = |env: &tr2_core::traj_env::TrajectoryEnv| env.task().oracle();
-            rollout::evaluate(
-                task,
-                &TrajConfig { early_success: true, ..TrajConfig::default() },
-                episodes,
-                seed,
-                &opts,
-                &make,
-            )?
-            .0
+        let policy = if checkpoint == "oracle" {
+            None
         } else {
             let device = crate::bench::device();
             let ck = Checkpoint::load(&self.checkpoint_path(checkpoint)?, &device)?;
             ck.check_task(tr2_core::task::make(task)?.as_ref())?;
-            let m = ck.header.model.clone();
-            let traj = TrajConfig::for_policy(&m);
-            let make = |_: &tr2_core::traj_env::TrajectoryEnv| -> Box<dyn tr2_core::controller::Controller> {
-                Box::new(PolicyController::new(ck.net.clone(), m.clone(), &device))
-            };
-            rollout::evaluate(task, &traj, episodes, seed, &opts, &make)?.0
+            Some((ck, device))
         };
-        Ok(serde_json::to_value(report)?)
+        let (traj, make): (TrajConfig, Box<Controllers>) = match &policy {
+            None => (
+                TrajConfig { early_success: true, ..TrajConfig::default() },
+                Box::new(|env: &tr2_core::traj_env::TrajectoryEnv| env.task().oracle()),
+            ),
+            Some((ck, device)) => {
+                let m = ck.header.model.clone();
+                (
+                    TrajConfig::for_policy(&m),
+                    Box::new(
+                        move |_: &tr2_core::traj_env::TrajectoryEnv| -> Box<dyn tr2_core::controller::Controller> {
+                            Box::new(PolicyController::new(ck.net.clone(), m.clone(), device))
+                        },
+                    ),
+                )
+            }
+        };
+        let mut done = Vec::with_capacity(episodes);
+        while done.len() < episodes {
+            if stop.load(Ordering::SeqCst) {
+                return Ok(None);
+            }
+            let n = EVAL_CHUNK.min(episodes - done.len());
+            let (_, chunk) = rollout::evaluate(task, &traj, n, seed + done.len() as u64, &opts, make.as_ref())?;
+            done.extend(chunk);
+        }
+        Ok(Some(serde_json::to_value(rollout::EvalReport::from_episodes(task, seed, &done))?))
     }
 
     fn preset_path(&self, preset: &str) -> Result<PathBuf> {
