@@ -142,6 +142,11 @@ pub struct PlanRequest {
 
 async fn plan(body: Result<Json<PlanRequest>, axum::extract::rejection::JsonRejection>) -> ApiResult<Json<Value>> {
     let Json(req) = body.map_err(|e| ApiError(e.status(), e.body_text()))?;
+    // A reset runs physics and a planner: CPU work, kept off the async workers.
+    tokio::task::spawn_blocking(move || plan_blocking(req)).await.map_err(internal)?
+}
+
+fn plan_blocking(req: PlanRequest) -> ApiResult<Json<Value>> {
     let t = task::make(&req.task)?;
     let mut env = TrajectoryEnv::new(t, TrajConfig::default());
     let obs = match &req.sketch {
