@@ -398,11 +398,13 @@ pub async fn serve(addr: SocketAddr, state: AppState) -> anyhow::Result<()> {
     let listener = tokio::net::TcpListener::bind(addr).await?;
     eprintln!("tr2 workbench at http://{}", listener.local_addr()?);
     let jobs = state.jobs.clone();
+    let shutdown = jobs.clone();
     axum::serve(listener, app(state))
         .with_graceful_shutdown(async move {
             let _ = tokio::signal::ctrl_c().await;
-            jobs.cancel_all();
+            shutdown.cancel_all();
         })
         .await?;
+    tokio::task::spawn_blocking(move || jobs.wait_all()).await?;
     Ok(())
 }

@@ -150,6 +150,8 @@ pub struct Jobs {
     jobs: Mutex<BTreeMap<String, Running>>,
     events: broadcast::Sender<JobEvent>,
     counter: std::sync::atomic::AtomicU64,
+    /// The job threads this process started, joined at shutdown so no run stops mid-save.
+    threads: Mutex<Vec<std::thread::JoinHandle<()>>>,
 }
 
 impl Jobs {
@@ -162,6 +164,7 @@ impl Jobs {
             jobs: Mutex::new(BTreeMap::new()),
             events: broadcast::channel(1024).0,
             counter: Default::default(),
+            threads: Mutex::new(Vec::new()),
         }
     }
 
@@ -242,6 +245,19 @@ impl Jobs {
         }
     }
 
+    /// Waits for every job thread to end (after [`Self::cancel_all`]: each finishes its epoch and
+    /// its save), so that the process never exits mid-save.
+    pub fn wait_all(&self) {
+        let threads = std::mem::take(&mut *self.threads.lock().unwrap_or_else(|p| p.into_inner()));
+        let running = threads.iter().filter(|t| !t.is_finished()).count();
+        if running > 0 {
+            eprintln!("waiting for {running} running job(s) to finish their epoch");
+        }
+        for t in threads {
+            let _ = t.join();
+        }
+    }
+
     /// Checks `spec` and starts it on its own thread; returns the new job.
     pub fn start(self: &Arc<Self>, spec: JobSpec) -> Result<JobInfo> {
         let name = match &spec {
@@ -277,9 +293,12 @@ impl Jobs {
         self.publish_status(&info, &dir);
         let jobs = self.clone();
         let job = info.clone();
-        if let Err(e) = std::thread::Builder::new().name(format!("job {id}")).spawn(move || jobs.run(job, dir, stop)) {
-            self.lock().remove(&id);
-            return Err(e).context("starting the job's thread");
+        match std::thread::Builder::new().name(format!("job {id}")).spawn(move || jobs.run(job, dir, stop)) {
+            Ok(handle) => self.threads.lock().unwrap_or_else(|p| p.into_inner()).push(handle),
+            Err(e) => {
+                self.lock().remove(&id);
+                return Err(e).context("starting the job's thread");
+            }
         }
         Ok(info)
     }
