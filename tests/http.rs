@@ -271,10 +271,17 @@ fn an_eval_job_reports_the_oracle_success_rate() {
     assert_eq!(info["result"]["episodes"], 4);
     assert_eq!(info["result"]["successes"], 4);
 
-    // A cancelled eval stops within a chunk of episodes and reports no partial figure.
+    // Two long evals run at once; a third is refused with 429 until one stops.
     let spec = json!({"kind": "eval", "checkpoint": "oracle", "task": "stack-tower-6", "episodes": 1024, "seed": 0});
     let (status, job) = post(addr, "/api/jobs", &spec.to_string());
     assert_eq!(status, 201, "{job}");
+    let (status, other) = post(addr, "/api/jobs", &spec.to_string());
+    assert_eq!(status, 201, "{other}");
+    let (status, refused) = post(addr, "/api/jobs", &spec.to_string());
+    assert_eq!(status, 429, "{refused}");
+    let other = other["id"].as_str().unwrap();
+    assert_eq!(delete(addr, &format!("/api/jobs/{other}")).0, 200);
+    // A cancelled eval stops within a chunk of episodes and reports no partial figure.
     let id = job["id"].as_str().unwrap();
     let (status, _) = delete(addr, &format!("/api/jobs/{id}"));
     assert_eq!(status, 200);

@@ -350,10 +350,14 @@ async fn start_job(
 ) -> ApiResult<(StatusCode, Json<JobInfo>)> {
     let Json(spec) = body.map_err(|e| ApiError(e.status(), e.body_text()))?;
     let jobs = state.jobs.clone();
-    let info = tokio::task::spawn_blocking(move || jobs.start(spec))
-        .await
-        .map_err(internal)?
-        .map_err(|e| ApiError(StatusCode::UNPROCESSABLE_ENTITY, format!("{e:#}")))?;
+    let info = tokio::task::spawn_blocking(move || jobs.start(spec)).await.map_err(internal)?.map_err(|e| {
+        let code = if e.is::<crate::jobs::TooManyJobs>() {
+            StatusCode::TOO_MANY_REQUESTS
+        } else {
+            StatusCode::UNPROCESSABLE_ENTITY
+        };
+        ApiError(code, format!("{e:#}"))
+    })?;
     Ok((StatusCode::CREATED, Json(info)))
 }
 

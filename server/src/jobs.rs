@@ -32,6 +32,13 @@ type Controllers<'a> =
 pub const MAX_OVERRIDES: usize = 32;
 /// Most episodes one eval job may run.
 pub const MAX_EVAL_EPISODES: usize = 1024;
+/// Most jobs running at once: each one keeps both cores of the reference machine busy.
+pub const MAX_RUNNING_JOBS: usize = 2;
+
+/// A job refused because [`MAX_RUNNING_JOBS`] are running (HTTP 429).
+#[derive(Debug, thiserror::Error)]
+#[error("{MAX_RUNNING_JOBS} jobs are running, the most at once; stop one or wait for it")]
+pub struct TooManyJobs;
 
 /// `POST /api/jobs` body.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -289,7 +296,15 @@ impl Jobs {
         let stop = Arc::new(AtomicBool::new(false));
         // The folder first: a job is listed only once it has somewhere to write.
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-        self.lock().insert(id.clone(), Running { info: info.clone(), stop: stop.clone() });
+        {
+            let mut jobs = self.lock();
+            if jobs.values().filter(|r| r.info.status == JobStatus::Running).count() >= MAX_RUNNING_JOBS {
+                drop(jobs);
+                let _ = std::fs::remove_dir(&dir);
+                return Err(TooManyJobs.into());
+            }
+            jobs.insert(id.clone(), Running { info: info.clone(), stop: stop.clone() });
+        }
         self.publish_status(&info, &dir);
         let jobs = self.clone();
         let job = info.clone();
