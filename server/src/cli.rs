@@ -141,6 +141,22 @@ enum Command {
         #[command(subcommand)]
         what: BenchKind,
     },
+    /// Evaluate every model of the registry (static/models/index.json) on its family's tasks, then
+    /// write Table 1 beside ours (docs/results.md) and the learning curves (docs/img/*.svg).
+    Report {
+        /// Use the results recorded in the registry instead of evaluating.
+        #[arg(long)]
+        cached: bool,
+        /// Episodes per model and task.
+        #[arg(long, default_value_t = 128)]
+        episodes: usize,
+        /// First env seed (the default is the report range, which no selection touches).
+        #[arg(long, default_value_t = crate::report::REPORT_SEED)]
+        seed: u64,
+        /// Output folder.
+        #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs"))]
+        out: PathBuf,
+    },
 }
 
 #[derive(clap::Args, Debug)]
@@ -310,6 +326,22 @@ where
             PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../static")),
             false,
         ),
+        Some(Command::Report { cached, episodes, seed, out: out_dir }) => {
+            if episodes == 0 {
+                bail!("--episodes must be at least 1");
+            }
+            let args = crate::report::ReportArgs {
+                cached,
+                episodes,
+                seed,
+                models_dir: PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../static/models")),
+                out_dir,
+            };
+            for file in crate::report::run(&args, out)? {
+                writeln!(out, "wrote {}", file.display())?;
+            }
+            Ok(())
+        }
         Some(Command::Serve { addr, runs_dir, static_dir, skip_web_build }) => {
             serve(addr, runs_dir, static_dir, skip_web_build)
         }

@@ -5,6 +5,7 @@ pub mod cli;
 pub mod http;
 pub mod jobs;
 pub mod registry;
+pub mod report;
 pub mod train;
 pub mod webbuild;
 pub mod ws;
