@@ -503,3 +503,22 @@ fn an_input_norm_travels_in_the_checkpoint_and_bad_ones_are_named() {
     let zero = InputNorm { plan_scale: vec![1.0, 0.0, 1.0, 1.0], ..box_pusher_norm() };
     assert!(ModelConfig { input_norm: Some(zero), ..cfg }.validate().unwrap_err().contains("scales must be > 0"));
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::test_runner::Config::with_cases(128))]
+    /// Random bytes, and a real checkpoint cut or with one byte changed anywhere, load or fail
+    /// with a typed error; the loader never panics.
+    #[test]
+    fn the_loader_never_panics(noise in proptest::collection::vec(proptest::num::u8::ANY, 0..2048), at in 0usize..1 << 20, byte in proptest::num::u8::ANY) {
+        let d = device();
+        let _ = Checkpoint::from_bytes(&noise, &d);
+        let cfg = ModelConfig::box_pusher(Arch::Gc);
+        let good = Checkpoint { header: header(&cfg), net: ActorCritic::new(&cfg, 1, &d) }.to_bytes().unwrap();
+        proptest::prop_assert!(Checkpoint::from_bytes(&good, &d).is_ok());
+        let mut flipped = good.clone();
+        let i = at % good.len();
+        flipped[i] ^= byte.max(1);
+        let _ = Checkpoint::from_bytes(&flipped, &d);
+        let _ = Checkpoint::from_bytes(&good[..i], &d);
+    }
+}

@@ -713,6 +713,25 @@ mod tests {
         assert_eq!(r.successes, 2, "the oracle builds a small arch (the top block rests 1 cm on each)");
     }
 
+    proptest::proptest! {
+        #![proptest_config(proptest::test_runner::Config::with_cases(64))]
+        /// Every layout `check_layout` accepts resets (the spawn sampler always settles), and every
+        /// other one is refused with a typed error, never a panic.
+        #[test]
+        fn any_layout_resets_or_is_refused(
+            goals in proptest::collection::vec((-0.35f32..0.35, -0.35f32..0.35, 0.0f32..0.7), 1..5),
+            seed in 0u64..1000,
+        ) {
+            let goals: Vec<[f32; 3]> = goals.into_iter().map(|(x, y, z)| [x, y, z]).collect();
+            let id = format!("stack-custom:{}", serde_json::to_string(&goals).unwrap());
+            match (check_layout(&goals), task::make(&id)) {
+                (Ok(()), Ok(mut t)) => proptest::prop_assert_eq!(t.reset(seed).len(), t.spec().observation_names.len()),
+                (Err(_), Err(task::TaskError::Layout(_))) => {}
+                (a, b) => proptest::prop_assert!(false, "check_layout {:?} but make {:?}", a, b.err()),
+            }
+        }
+    }
+
     /// Seed 7 of `stack-tower-2`, a fixed action pattern, 100 steps: the SHA-256 of every
     /// observation bit. A change here means the physics or the env changed; update it knowingly.
     const GOLDEN_STACK: &str = "658696f7108f23459da11b1a52fe1edd925183ea24dbaa0e7081f4c5442b7a5b";
