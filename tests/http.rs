@@ -131,6 +131,29 @@ fn bad_requests_get_json_errors_with_4xx_codes() {
     assert_eq!(status, 404);
 }
 
+/// The status line's code of a raw HTTP/1.1 GET sent with this `Host` header.
+fn status_with_host(addr: SocketAddr, host: &str) -> u16 {
+    use std::io::{Read, Write};
+    let mut s = std::net::TcpStream::connect(addr).unwrap();
+    write!(s, "GET /api/tasks HTTP/1.1\r\nHost: {host}\r\nConnection: close\r\n\r\n").unwrap();
+    let mut head = [0u8; 12];
+    s.read_exact(&mut head).unwrap();
+    std::str::from_utf8(&head[9..12]).unwrap().parse().unwrap()
+}
+
+#[test]
+fn only_local_host_names_are_served() {
+    let addr = start();
+    for host in [format!("127.0.0.1:{}", addr.port()), format!("localhost:{}", addr.port()), "[::1]:8080".into()] {
+        assert_eq!(status_with_host(addr, &host), 200, "{host}");
+    }
+    // A page on another name (a DNS name rebound to 127.0.0.1) must not reach the API.
+    for host in ["evil.example", "evil.example:8080", "127.0.0.1.evil.example", ""] {
+        assert_eq!(status_with_host(addr, host), 403, "{host:?}");
+    }
+    assert!(tr2_server::http::host_allowed("lab-box:8080", &["lab-box".into()]));
+}
+
 #[test]
 fn checkpoint_names_never_escape_their_folder() {
     let root = std::env::temp_dir().join(format!("tr2-resolve-{}", std::process::id()));

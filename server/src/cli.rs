@@ -39,6 +39,10 @@ enum Command {
         /// Serve the last built wasm player instead of rebuilding it (needs no cargo).
         #[arg(long)]
         skip_web_build: bool,
+        /// Also answer requests for this host name (repeatable); localhost, 127.0.0.1, [::1] and
+        /// the bound address are always answered, any other `Host` gets 403.
+        #[arg(long = "allow-host")]
+        allow_host: Vec<String>,
     },
     /// List the registered tasks.
     Envs {
@@ -325,6 +329,7 @@ where
             PathBuf::from("runs"),
             PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../static")),
             false,
+            Vec::new(),
         ),
         Some(Command::Report { cached, episodes, seed, out: out_dir }) => {
             if episodes == 0 {
@@ -342,8 +347,8 @@ where
             }
             Ok(())
         }
-        Some(Command::Serve { addr, runs_dir, static_dir, skip_web_build }) => {
-            serve(addr, runs_dir, static_dir, skip_web_build)
+        Some(Command::Serve { addr, runs_dir, static_dir, skip_web_build, allow_host }) => {
+            serve(addr, runs_dir, static_dir, skip_web_build, allow_host)
         }
         Some(Command::Envs { json }) => envs(json, out),
         Some(Command::Plan { task, seed, sketch, out: path }) => {
@@ -687,7 +692,13 @@ fn summary(who: &str, r: &rollout::EvalReport) -> String {
     line
 }
 
-fn serve(addr: std::net::SocketAddr, runs_dir: PathBuf, static_dir: PathBuf, skip_web_build: bool) -> Result<()> {
+fn serve(
+    addr: std::net::SocketAddr,
+    runs_dir: PathBuf,
+    static_dir: PathBuf,
+    skip_web_build: bool,
+    allow_host: Vec<String>,
+) -> Result<()> {
     if !static_dir.is_dir() {
         bail!("the UI folder {} does not exist (set --static-dir)", static_dir.display());
     }
@@ -698,6 +709,7 @@ fn serve(addr: std::net::SocketAddr, runs_dir: PathBuf, static_dir: PathBuf, ski
         crate::webbuild::build(&root, &pkg)
             .context("building the wasm player (use --skip-web-build to serve without it)")?;
     }
-    let state = crate::http::AppState::new(static_dir, runs_dir, pkg.is_dir().then_some(pkg));
+    let mut state = crate::http::AppState::new(static_dir, runs_dir, pkg.is_dir().then_some(pkg));
+    state.allowed_hosts = allow_host;
     tokio::runtime::Builder::new_multi_thread().enable_all().build()?.block_on(crate::http::serve(addr, state))
 }

@@ -40,6 +40,8 @@ pub struct AppState {
     pub pkg_dir: Option<PathBuf>,
     /// Training and eval jobs (their runs live in the runs folder).
     pub jobs: Arc<Jobs>,
+    /// Host names answered besides localhost, 127.0.0.1 and [::1] (`--allow-host`, the bound address).
+    pub allowed_hosts: Vec<String>,
 }
 
 impl AppState {
@@ -47,7 +49,7 @@ impl AppState {
     pub fn new(static_dir: PathBuf, runs_dir: PathBuf, pkg_dir: Option<PathBuf>) -> Self {
         let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs");
         let jobs = Arc::new(Jobs::new(runs_dir, configs, static_dir.join("models")));
-        Self { static_dir, pkg_dir, jobs }
+        Self { static_dir, pkg_dir, jobs, allowed_hosts: Vec::new() }
     }
 }
 
@@ -103,11 +105,36 @@ pub fn app(state: AppState) -> Router {
     if let Some(pkg) = &state.pkg_dir {
         router = router.nest_service("/pkg", ServeDir::new(pkg));
     }
+    let hosts: Arc<[String]> = state.allowed_hosts.iter().map(|h| h.to_ascii_lowercase()).collect();
     router
         .fallback_service(files)
+        .layer(axum::middleware::from_fn(move |req: axum::extract::Request, next: axum::middleware::Next| {
+            let hosts = hosts.clone();
+            async move {
+                let host = req.headers().get(header::HOST).and_then(|h| h.to_str().ok()).unwrap_or_default();
+                if host_allowed(host, &hosts) {
+                    next.run(req).await
+                } else {
+                    ApiError(StatusCode::FORBIDDEN, format!("host `{host}` is not served (see --allow-host)"))
+                        .into_response()
+                }
+            }
+        }))
         .layer(DefaultBodyLimit::max(MAX_BODY))
         .layer(TimeoutLayer::with_status_code(StatusCode::REQUEST_TIMEOUT, Duration::from_secs(30)))
         .with_state(Arc::new(state))
+}
+
+/// Whether a `Host` header names this server: localhost, 127.0.0.1, [::1] or an allowed host,
+/// with any port. Refusing every other name stops a web page from reaching the workbench through
+/// a DNS name rebound to 127.0.0.1.
+pub fn host_allowed(host: &str, extra: &[String]) -> bool {
+    let host = host.trim().to_ascii_lowercase();
+    let name = match host.strip_prefix('[') {
+        Some(rest) => rest.split(']').next().unwrap_or_default().to_string(),
+        None => host.rsplit_once(':').map_or(host.as_str(), |(name, _)| name).to_string(),
+    };
+    ["localhost", "127.0.0.1", "::1"].contains(&name.as_str()) || extra.iter().any(|h| *h == name)
 }
 
 async fn tasks() -> ApiResult<Json<Value>> {
@@ -398,8 +425,11 @@ fn internal(e: impl std::fmt::Display) -> ApiError {
 }
 
 /// Serves `app` on `addr` until Ctrl-C, then stops running jobs (their runs stay resumable) and shuts down.
-pub async fn serve(addr: SocketAddr, state: AppState) -> anyhow::Result<()> {
+pub async fn serve(addr: SocketAddr, mut state: AppState) -> anyhow::Result<()> {
     let listener = tokio::net::TcpListener::bind(addr).await?;
+    if !addr.ip().is_unspecified() {
+        state.allowed_hosts.push(addr.ip().to_string());
+    }
     eprintln!("tr2 workbench at http://{}", listener.local_addr()?);
     let jobs = state.jobs.clone();
     let shutdown = jobs.clone();
