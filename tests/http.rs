@@ -206,7 +206,28 @@ fn ws(addr: SocketAddr, origin: Option<&str>) -> Result<Socket, tungstenite::Err
     if let Some(o) = origin {
         req.headers_mut().insert("origin", o.parse().unwrap());
     }
-    tungstenite::connect(req).map(|(s, _)| s)
+    let (socket, _) = tungstenite::connect(req)?;
+    // A stuck job must fail the test, not hang CI: reads give up after this long.
+    if let tungstenite::stream::MaybeTlsStream::Plain(tcp) = socket.get_ref() {
+        tcp.set_read_timeout(Some(JOB_DEADLINE))?;
+    }
+    Ok(socket)
+}
+
+/// The longest any test here waits for a job's next event or its end.
+const JOB_DEADLINE: std::time::Duration = std::time::Duration::from_secs(300);
+
+/// Polls a job until it leaves `running`; fails the test past [`JOB_DEADLINE`].
+fn wait_for_job(addr: SocketAddr, id: &str) -> Value {
+    let started = std::time::Instant::now();
+    loop {
+        let (_, info) = get_json(addr, &format!("/api/jobs/{id}"));
+        if info["status"] != "running" {
+            return info;
+        }
+        assert!(started.elapsed() < JOB_DEADLINE, "job {id} still running: {info}");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
 }
 
 fn next_event(socket: &mut Socket) -> Value {
@@ -283,13 +304,7 @@ fn an_eval_job_reports_the_oracle_success_rate() {
     let (status, job) = post(addr, "/api/jobs", &spec.to_string());
     assert_eq!(status, 201, "{job}");
     let id = job["id"].as_str().unwrap();
-    let info = loop {
-        let (_, info) = get_json(addr, &format!("/api/jobs/{id}"));
-        if info["status"] != "running" {
-            break info;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(50));
-    };
+    let info = wait_for_job(addr, id);
     assert_eq!(info["status"], "done", "{info}");
     assert_eq!(info["result"]["episodes"], 4);
     assert_eq!(info["result"]["successes"], 4);
@@ -308,15 +323,10 @@ fn an_eval_job_reports_the_oracle_success_rate() {
     let id = job["id"].as_str().unwrap();
     let (status, _) = delete(addr, &format!("/api/jobs/{id}"));
     assert_eq!(status, 200);
+    // Well inside the deadline: 1,024 stacking episodes would take minutes.
     let started = std::time::Instant::now();
-    let info = loop {
-        let (_, info) = get_json(addr, &format!("/api/jobs/{id}"));
-        if info["status"] != "running" {
-            break info;
-        }
-        assert!(started.elapsed().as_secs() < 120, "the cancelled eval is still running: {info}");
-        std::thread::sleep(std::time::Duration::from_millis(50));
-    };
+    let info = wait_for_job(addr, id);
+    assert!(started.elapsed().as_secs() < 60, "the cancel took {:?}", started.elapsed());
     assert_eq!(info["status"], "cancelled", "{info}");
     assert!(info["result"].is_null(), "{info}");
 }
