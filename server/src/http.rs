@@ -134,7 +134,7 @@ pub fn host_allowed(host: &str, extra: &[String]) -> bool {
         Some(rest) => rest.split(']').next().unwrap_or_default().to_string(),
         None => host.rsplit_once(':').map_or(host.as_str(), |(name, _)| name).to_string(),
     };
-    ["localhost", "127.0.0.1", "::1"].contains(&name.as_str()) || extra.iter().any(|h| *h == name)
+    ["localhost", "127.0.0.1", "::1"].contains(&name.as_str()) || extra.contains(&name)
 }
 
 async fn tasks() -> ApiResult<Json<Value>> {
