@@ -208,3 +208,19 @@ pub fn train_figures(device: &Device) -> Result<BTreeMap<String, f64>> {
     m.insert("epoch_update_s".into(), epoch.update_s);
     Ok(m)
 }
+
+/// The checkpoint listing the player loads on every page and task change (`GET /api/checkpoints`
+/// without runs): the shipped registry, headers only. Milliseconds per call, mean of 50 calls.
+pub fn api_figures() -> BTreeMap<String, f64> {
+    let dir = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../static/models"));
+    let calls = 50;
+    let start = web_time::Instant::now();
+    let mut rows = 0;
+    for _ in 0..calls {
+        rows = std::hint::black_box(crate::http::registered_checkpoints(dir)).len();
+    }
+    let mut m = BTreeMap::new();
+    m.insert("checkpoints_list_ms".into(), start.elapsed().as_secs_f64() * 1e3 / calls as f64);
+    m.insert("checkpoints_listed".into(), rows as f64);
+    m
+}

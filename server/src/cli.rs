@@ -253,6 +253,12 @@ enum BenchKind {
         #[arg(long)]
         json: bool,
     },
+    /// `GET /api/checkpoints`' listing of the shipped registry, milliseconds per call.
+    Api {
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
     /// Policy step latency (cached vs uncached) and update throughput (shared vs unshared prefix).
     Model {
         /// Print one JSON object.
@@ -403,6 +409,9 @@ where
                 }
             }
             Ok(())
+        }
+        Some(Command::Bench { what: BenchKind::Api { json } }) => {
+            print_figures(&crate::bench::api_figures(), json, out)
         }
         Some(Command::Bench { what: BenchKind::Model { json } }) => {
             print_figures(&crate::bench::model_figures(&crate::bench::device()), json, out)

@@ -296,7 +296,7 @@ fn list_checkpoints(dir: &Path, root: &Path, out: &mut Vec<Value>) {
 
 /// The registry's models, each family's default first, then its other models: the shipped
 /// policies the player offers. Without a registry, every checkpoint under `dir`.
-fn registered_checkpoints(dir: &Path) -> Vec<Value> {
+pub fn registered_checkpoints(dir: &Path) -> Vec<Value> {
     let Ok(reg) = Registry::load(dir) else {
         let mut rows = Vec::new();
         list_checkpoints(dir, dir, &mut rows);
