@@ -160,9 +160,17 @@ fn checkpoint_names_never_escape_their_folder() {
     std::fs::create_dir_all(root.join("a")).unwrap();
     std::fs::write(root.join("a/p.safetensors"), b"x").unwrap();
     assert!(resolve_inside(&root, "a/p.safetensors").is_some());
+    // A real checkpoint-named file outside the root, reached by `..` and by a symlink inside it.
+    let outside = std::env::temp_dir().join(format!("tr2-outside-{}.safetensors", std::process::id()));
+    std::fs::write(&outside, b"secret").unwrap();
+    #[cfg(unix)]
+    std::os::unix::fs::symlink(&outside, root.join("a/link.safetensors")).unwrap();
+    let up = format!("../{}", outside.file_name().unwrap().to_str().unwrap());
     for bad in [
         "../p.safetensors",
         "a/../../p.safetensors",
+        up.as_str(),
+        "a/link.safetensors",
         "/etc/passwd",
         "a/p.txt",
         "",
@@ -172,6 +180,7 @@ fn checkpoint_names_never_escape_their_folder() {
         assert!(resolve_inside(&root, bad).is_none(), "{bad}");
     }
     std::fs::remove_dir_all(&root).ok();
+    std::fs::remove_file(&outside).ok();
 }
 
 #[test]
