@@ -836,10 +836,7 @@ impl Trainer {
                     let logp_h = host(logp.clone().inner());
                     let kl = math::approx_kl(&logp_h, &logp_old_h);
                     let clipfrac = math::clip_fraction(&logp_h, &logp_old_h, p.clip);
-                    let ratio = (logp - logp_old.clone()).exp();
-                    let surr = (ratio.clone() * adv_t.clone())
-                        .min_pair(ratio.clamp(1.0 - p.clip, 1.0 + p.clip) * adv_t.clone());
-                    let mut loss = surr.mean().neg();
+                    let mut loss = surrogate_loss(logp, logp_old.clone(), adv_t.clone(), p.clip);
                     let value = host(loss.clone().inner())[0] as f64;
                     let mut bc_mse = 0.0;
                     if let Some(labels) = &labels {
@@ -856,7 +853,7 @@ impl Trainer {
                     Ok((value, kl, clipfrac, bc_mse, GradientsParams::from_grads(grads, net)))
                 };
                 let critic = || -> (f64, GradientsParams) {
-                    let loss = (net.critic_value(&plan_batch, &input) - ret_t.clone()).powi_scalar(2).mean();
+                    let loss = value_loss(net.critic_value(&plan_batch, &input), ret_t.clone());
                     let value = host(loss.clone().inner())[0] as f64;
                     (value, GradientsParams::from_grads(loss.mul_scalar(scale).backward(), net))
                 };
@@ -1026,6 +1023,18 @@ fn step_all(envs: &mut [TrajectoryEnv], actions: &[f32], act_dim: usize) -> Resu
     {
         envs.iter_mut().zip(actions.chunks(act_dim)).map(|(e, a)| e.step(a).map_err(|e| e.to_string())).collect()
     }
+}
+
+/// The actor's PPO loss, the clipped surrogate `−mean(min(r·A, clip(r, 1 − ε, 1 + ε)·A))` with
+/// `r = exp(logp − logp_old)`.
+pub fn surrogate_loss(logp: Tensor<1>, logp_old: Tensor<1>, adv: Tensor<1>, clip: f32) -> Tensor<1> {
+    let ratio = (logp - logp_old).exp();
+    (ratio.clone() * adv.clone()).min_pair(ratio.clamp(1.0 - clip, 1.0 + clip) * adv).mean().neg()
+}
+
+/// The critic's loss: the mean squared error to its targets (no value clipping, as the reference).
+pub fn value_loss(values: Tensor<1>, targets: Tensor<1>) -> Tensor<1> {
+    (values - targets).powi_scalar(2).mean()
 }
 
 #[cfg(test)]
@@ -1305,6 +1314,32 @@ mod tests {
         for (j, &s) in idx.iter().enumerate() {
             assert!((logp[j] - buf.logp[s]).abs() < 1e-4, "sample {s}: {} vs {}", logp[j], buf.logp[s]);
         }
+    }
+
+    #[test]
+    fn the_losses_training_calls_match_a_minibatch_by_hand() {
+        let d = Device::flex().autodiff();
+        let t = |v: [f32; 4]| Tensor::<1>::from_data(TensorData::new(v.to_vec(), [4]), &d);
+        let logp = t([0.1, -0.2, 0.3, 0.0]).require_grad();
+        let loss = surrogate_loss(logp.clone(), t([0.0; 4]), t([1.0, -1.0, 2.0, -0.5]), 0.2);
+        // Ratios e^0.1, e^-0.2, e^0.3, 1: sample 2 is clipped to 1.2 (A > 0, r > 1 + ε); sample 1's
+        // ratio 0.819 stays inside [0.8, 1.2].
+        let (r0, r1) = (0.1f32.exp(), (-0.2f32).exp());
+        let by_hand = -(r0 * 1.0 + r1 * -1.0 + 1.2 * 2.0 + 1.0 * -0.5) / 4.0;
+        let got = loss.clone().into_data().iter::<f32>().next().unwrap();
+        assert!((got - by_hand).abs() < 1e-6, "{got} vs {by_hand}");
+        // The clipped sample passes no gradient; the others pass −r·A/n.
+        let grads = loss.backward();
+        let g: Vec<f32> = logp.grad(&grads).unwrap().into_data().iter::<f32>().collect();
+        let want = [-r0 / 4.0, r1 / 4.0, 0.0, 0.5 / 4.0];
+        for (a, b) in g.iter().zip(want) {
+            assert!((a - b).abs() < 1e-6, "{g:?} vs {want:?}");
+        }
+        // And the host-side copy the metrics use agrees.
+        let host = math::clipped_surrogate(&[0.1, -0.2, 0.3, 0.0], &[0.0; 4], &[1.0, -1.0, 2.0, -0.5], 0.2);
+        assert!((host - by_hand).abs() < 1e-6);
+        let v = value_loss(t([1.0, 2.0, 3.0, 4.0]), t([1.5, 2.0, 2.0, 5.0])).into_data().iter::<f32>().next().unwrap();
+        assert!((v - (0.25 + 0.0 + 1.0 + 1.0) / 4.0).abs() < 1e-6);
     }
 
     #[test]
