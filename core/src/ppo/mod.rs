@@ -1325,7 +1325,7 @@ mod tests {
         // Ratios e^0.1, e^-0.2, e^0.3, 1: sample 2 is clipped to 1.2 (A > 0, r > 1 + ε); sample 1's
         // ratio 0.819 stays inside [0.8, 1.2].
         let (r0, r1) = (0.1f32.exp(), (-0.2f32).exp());
-        let by_hand = -(r0 * 1.0 + r1 * -1.0 + 1.2 * 2.0 + 1.0 * -0.5) / 4.0;
+        let by_hand = -(r0 - r1 + 1.2 * 2.0 - 0.5) / 4.0;
         let got = loss.clone().into_data().iter::<f32>().next().unwrap();
         assert!((got - by_hand).abs() < 1e-6, "{got} vs {by_hand}");
         // The clipped sample passes no gradient; the others pass −r·A/n.
