@@ -650,6 +650,15 @@ function renderJobs() {
       stop.onclick = async (e) => { e.stopPropagation(); try { await api(`jobs/${j.id}`, { method: "DELETE" }); } catch (err) { $("job-error").textContent = err.message; } };
       actions.appendChild(stop);
     }
+    // A stopped, interrupted or failed run goes on from its last committed epoch.
+    if (j.spec.kind === "train" && j.epoch > 0 && ["cancelled", "interrupted", "failed"].includes(j.status)) {
+      const resume = document.createElement("button"); resume.textContent = "Resume";
+      resume.onclick = async (e) => {
+        e.stopPropagation();
+        try { await api(`jobs/${j.id}/resume`, { method: "POST" }); await refreshJobs(); } catch (err) { $("job-error").textContent = err.message; }
+      };
+      actions.appendChild(resume);
+    }
     if (j.spec.kind === "train" && j.epoch > 0) {
       const open = document.createElement("button"); open.textContent = "Open in player";
       open.onclick = async (e) => { e.stopPropagation(); await openInPlayer(`runs/${j.id}/latest.safetensors`); };

@@ -303,6 +303,31 @@ fn a_training_job_streams_metrics_is_cancelled_and_is_listed_after_a_restart() {
     let device = tr2_core::burn::tensor::Device::flex();
     let ck = tr2_core::model::checkpoint::Checkpoint::from_bytes(&bytes, &device).expect("a loadable checkpoint");
     assert_eq!(ck.header.task, "box-pusher");
+
+    // A server that died while the job ran (its job.json still says running) shows it interrupted,
+    // and one call resumes it from its last committed epoch.
+    let job_file = runs.join(&id).join("job.json");
+    let mut stored: Value = serde_json::from_slice(&std::fs::read(&job_file).unwrap()).unwrap();
+    stored["status"] = json!("running");
+    std::fs::write(&job_file, stored.to_string()).unwrap();
+    let addr = start_with(runs.clone());
+    let (_, row) = get_json(addr, &format!("/api/jobs/{id}"));
+    assert_eq!(row["status"], "interrupted", "{row}");
+    let committed = row["epoch"].as_u64().unwrap();
+    let (status, resumed) = post(addr, &format!("/api/jobs/{id}/resume"), "");
+    assert_eq!((status, resumed["status"].as_str()), (200, Some("running")), "{resumed}");
+    let started = std::time::Instant::now();
+    while get_json(addr, &format!("/api/jobs/{id}")).1["epoch"].as_u64().unwrap() <= committed {
+        assert!(started.elapsed() < JOB_DEADLINE, "the resumed job made no epoch");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    assert_eq!(post(addr, &format!("/api/jobs/{id}/resume"), "").0, 409, "a running job is not resumed twice");
+    assert_eq!(delete(addr, &format!("/api/jobs/{id}")).0, 200);
+    assert_eq!(wait_for_job(addr, &id)["status"], "cancelled");
+    let (_, m) = get_json(addr, &format!("/api/jobs/{id}/metrics"));
+    let epochs: Vec<u64> = m.as_array().unwrap().iter().map(|r| r["epoch"].as_u64().unwrap()).collect();
+    assert!(epochs.windows(2).all(|w| w[1] == w[0] + 1), "one metrics row per epoch, in order: {epochs:?}");
+    assert_eq!(post(addr, "/api/jobs/nope-1/resume", "").0, 404);
     std::fs::remove_dir_all(&runs).ok();
 }
 

@@ -99,6 +99,7 @@ pub fn app(state: AppState) -> Router {
         .route("/jobs", get(list_jobs).post(start_job))
         .route("/jobs/{id}", get(get_job).delete(cancel_job))
         .route("/jobs/{id}/metrics", get(job_metrics))
+        .route("/jobs/{id}/resume", post(resume_job))
         .route("/ws", get(crate::ws::upgrade))
         .fallback(|| async { ApiError::not_found("no such API route") });
     let mut router = Router::new().nest("/api", api);
@@ -386,6 +387,22 @@ async fn start_job(
         ApiError(code, format!("{e:#}"))
     })?;
     Ok((StatusCode::CREATED, Json(info)))
+}
+
+async fn resume_job(State(state): State<Arc<AppState>>, UrlPath(id): UrlPath<String>) -> ApiResult<Json<JobInfo>> {
+    job_id(&id)?;
+    let jobs = state.jobs.clone();
+    let info = tokio::task::spawn_blocking(move || jobs.resume(&id)).await.map_err(internal)?.map_err(|e| {
+        use crate::jobs::ResumeError;
+        let code = match e {
+            ResumeError::Unknown => StatusCode::NOT_FOUND,
+            ResumeError::NotResumable => StatusCode::CONFLICT,
+            ResumeError::TooMany => StatusCode::TOO_MANY_REQUESTS,
+            ResumeError::Start(_) => StatusCode::INTERNAL_SERVER_ERROR,
+        };
+        ApiError(code, e.to_string())
+    })?;
+    Ok(Json(info))
 }
 
 fn job_id(id: &str) -> ApiResult<&str> {

@@ -35,6 +35,23 @@ pub const MAX_EVAL_EPISODES: usize = 1024;
 /// Most jobs running at once: each one keeps both cores of the reference machine busy.
 pub const MAX_RUNNING_JOBS: usize = 2;
 
+/// Why a job could not be resumed.
+#[derive(Debug, thiserror::Error)]
+pub enum ResumeError {
+    /// No such job.
+    #[error("no such job")]
+    Unknown,
+    /// Not a stopped training job with a committed epoch.
+    #[error("only a stopped training job with a committed epoch can be resumed")]
+    NotResumable,
+    /// [`MAX_RUNNING_JOBS`] are running.
+    #[error("{MAX_RUNNING_JOBS} jobs are running, the most at once; stop one or wait for it")]
+    TooMany,
+    /// The thread could not start.
+    #[error("starting the job's thread: {0}")]
+    Start(String),
+}
+
 /// A job refused because [`MAX_RUNNING_JOBS`] are running (HTTP 429).
 #[derive(Debug, thiserror::Error)]
 #[error("{MAX_RUNNING_JOBS} jobs are running, the most at once; stop one or wait for it")]
@@ -81,6 +98,9 @@ pub enum JobStatus {
     Cancelled,
     /// Ended with an error.
     Failed,
+    /// Was running when its server stopped without saying so (a kill or a crash); a training run
+    /// resumes from its last committed epoch (`POST /api/jobs/{id}/resume`).
+    Interrupted,
 }
 
 /// A job as the API shows it (and as `job.json` stores it).
@@ -245,6 +265,39 @@ impl Jobs {
         }
     }
 
+    /// Resumes a stopped training job from its last committed epoch, in its own folder.
+    pub fn resume(self: &Arc<Self>, id: &str) -> Result<JobInfo, ResumeError> {
+        let mut info = self.get(id).ok_or(ResumeError::Unknown)?;
+        let resumable = matches!(info.spec, JobSpec::Train { .. })
+            && matches!(info.status, JobStatus::Cancelled | JobStatus::Interrupted | JobStatus::Failed)
+            && self.runs_dir.join(id).join("progress.json").exists();
+        if !resumable {
+            return Err(ResumeError::NotResumable);
+        }
+        let dir = self.runs_dir.join(id);
+        let stop = Arc::new(AtomicBool::new(false));
+        info.status = JobStatus::Running;
+        info.error = None;
+        {
+            let mut jobs = self.lock();
+            if jobs.values().filter(|r| r.info.status == JobStatus::Running).count() >= MAX_RUNNING_JOBS {
+                return Err(ResumeError::TooMany);
+            }
+            jobs.insert(id.to_string(), Running { info: info.clone(), stop: stop.clone() });
+        }
+        self.publish_status(&info, &dir);
+        let jobs = self.clone();
+        let job = info.clone();
+        match std::thread::Builder::new().name(format!("job {id}")).spawn(move || jobs.run_as(job, dir, stop, true)) {
+            Ok(handle) => self.threads.lock().unwrap_or_else(|p| p.into_inner()).push(handle),
+            Err(e) => {
+                self.lock().remove(id);
+                return Err(ResumeError::Start(e.to_string()));
+            }
+        }
+        Ok(info)
+    }
+
     /// Stops every running job (server shutdown); their runs stay resumable.
     pub fn cancel_all(&self) {
         for r in self.lock().values() {
@@ -318,11 +371,15 @@ impl Jobs {
         Ok(info)
     }
 
-    fn run(self: Arc<Self>, mut info: JobInfo, dir: PathBuf, stop: Arc<AtomicBool>) {
+    fn run(self: Arc<Self>, info: JobInfo, dir: PathBuf, stop: Arc<AtomicBool>) {
+        self.run_as(info, dir, stop, false)
+    }
+
+    fn run_as(self: Arc<Self>, mut info: JobInfo, dir: PathBuf, stop: Arc<AtomicBool>, resume: bool) {
         // A panic in a job (a bug, not bad input) must end it as failed, not leave it running.
         let work = std::panic::AssertUnwindSafe(|| match info.spec.clone() {
             JobSpec::Train { preset, overrides, seed } => {
-                self.train(&info.id, &preset, overrides, seed, &dir, &stop).map(|()| None)
+                self.train(&info.id, &preset, overrides, seed, &dir, &stop, resume).map(|()| None)
             }
             JobSpec::Eval { checkpoint, task, episodes, seed } => {
                 self.eval(&checkpoint, &task, episodes, seed, &stop).map(Some)
@@ -374,13 +431,16 @@ impl Jobs {
         seed: Option<u64>,
         dir: &Path,
         stop: &Arc<AtomicBool>,
+        resume: bool,
     ) -> Result<()> {
+        // A resume goes on with the run's own config, overrides included, from its last commit.
+        let (seed, overrides) = if resume { (None, Vec::new()) } else { (seed, overrides) };
         let args = TrainArgs {
             config: Some(self.preset_path(preset)?),
             run_dir: dir.to_path_buf(),
             seed,
             overrides,
-            resume: false,
+            resume,
             init_from: None,
             warm_start_after_init: false,
             max_epochs: None,
@@ -473,7 +533,7 @@ fn read_job(dir: &Path) -> Option<JobInfo> {
     let mut info: JobInfo = serde_json::from_slice(&std::fs::read(dir.join("job.json")).ok()?).ok()?;
     // A job that was running when its server stopped is resumable, not running.
     if info.status == JobStatus::Running {
-        info.status = JobStatus::Cancelled;
+        info.status = JobStatus::Interrupted;
     }
     // progress.json is the commit point, and tiny: listing jobs never parses their metrics.
     info.epoch = crate::train::committed_epochs(dir).unwrap_or(info.epoch);
