@@ -379,7 +379,8 @@ impl Jobs {
         // A panic in a job (a bug, not bad input) must end it as failed, not leave it running.
         let work = std::panic::AssertUnwindSafe(|| match info.spec.clone() {
             JobSpec::Train { preset, overrides, seed } => {
-                self.train(&info.id, &preset, overrides, seed, &dir, &stop, resume).map(|()| None)
+                let fresh = (!resume).then_some((overrides, seed));
+                self.train(&info.id, &preset, fresh, &dir, &stop).map(|()| None)
             }
             JobSpec::Eval { checkpoint, task, episodes, seed } => {
                 self.eval(&checkpoint, &task, episodes, seed, &stop).map(Some)
@@ -423,18 +424,18 @@ impl Jobs {
         let _ = self.events.send(JobEvent::Status { job: info.id.clone(), info: info.clone() });
     }
 
+    /// Trains a new run from `preset` with `fresh`'s overrides and seed, or, with `fresh` None,
+    /// resumes the run in `dir` on its own config from its last commit.
     fn train(
         &self,
         id: &str,
         preset: &str,
-        overrides: Vec<String>,
-        seed: Option<u64>,
+        fresh: Option<(Vec<String>, Option<u64>)>,
         dir: &Path,
         stop: &Arc<AtomicBool>,
-        resume: bool,
     ) -> Result<()> {
-        // A resume goes on with the run's own config, overrides included, from its last commit.
-        let (seed, overrides) = if resume { (None, Vec::new()) } else { (seed, overrides) };
+        let resume = fresh.is_none();
+        let (overrides, seed) = fresh.unwrap_or_default();
         let args = TrainArgs {
             config: Some(self.preset_path(preset)?),
             run_dir: dir.to_path_buf(),
