@@ -64,6 +64,10 @@ pub struct Model {
     pub results: Vec<Measured>,
     /// The command that made it.
     pub command: String,
+    /// How this checkpoint was chosen among its run's (and on which seeds), so that a reader can
+    /// check the reported seeds played no part.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub chosen_by: String,
 }
 
 /// The whole registry.

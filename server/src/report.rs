@@ -167,7 +167,7 @@ fn table(reg: &Registry) -> String {
         let models: Vec<&Model> = reg.models.iter().filter(|m| family(&m.task) == fam).collect();
         let _ = write!(md, "\n## {fam}\n\n| task | paper TR²-GPT2 | paper TR²-LSTM | paper SGC | paper GC |");
         for m in &models {
-            let _ = write!(md, " {} (`{}`, {}) |", m.name, m.path, trained_by(m));
+            let _ = write!(md, " {} (`{}`, {}; chosen by {}) |", m.name, m.path, trained_by(m), m.chosen_by);
         }
         md.push_str("\n|---|---|---|---|---|");
         md.push_str(&"---|".repeat(models.len()));
