@@ -397,7 +397,7 @@ async fn resume_job(State(state): State<Arc<AppState>>, UrlPath(id): UrlPath<Str
         let code = match e {
             ResumeError::Unknown => StatusCode::NOT_FOUND,
             ResumeError::NotResumable => StatusCode::CONFLICT,
-            ResumeError::TooMany => StatusCode::TOO_MANY_REQUESTS,
+            ResumeError::TooMany(_) => StatusCode::TOO_MANY_REQUESTS,
             ResumeError::Start(_) => StatusCode::INTERNAL_SERVER_ERROR,
         };
         ApiError(code, e.to_string())

@@ -45,8 +45,8 @@ pub enum ResumeError {
     #[error("only a stopped training job with a committed epoch can be resumed")]
     NotResumable,
     /// [`MAX_RUNNING_JOBS`] are running.
-    #[error("{MAX_RUNNING_JOBS} jobs are running, the most at once; stop one or wait for it")]
-    TooMany,
+    #[error(transparent)]
+    TooMany(#[from] TooManyJobs),
     /// The thread could not start.
     #[error("starting the job's thread: {0}")]
     Start(String),
@@ -265,6 +265,16 @@ impl Jobs {
         }
     }
 
+    /// Lists `job` as running, unless [`MAX_RUNNING_JOBS`] already are.
+    fn admit(&self, id: &str, job: Running) -> Result<(), TooManyJobs> {
+        let mut jobs = self.lock();
+        if jobs.values().filter(|r| r.info.status == JobStatus::Running).count() >= MAX_RUNNING_JOBS {
+            return Err(TooManyJobs);
+        }
+        jobs.insert(id.to_string(), job);
+        Ok(())
+    }
+
     /// Resumes a stopped training job from its last committed epoch, in its own folder.
     pub fn resume(self: &Arc<Self>, id: &str) -> Result<JobInfo, ResumeError> {
         let mut info = self.get(id).ok_or(ResumeError::Unknown)?;
@@ -278,13 +288,7 @@ impl Jobs {
         let stop = Arc::new(AtomicBool::new(false));
         info.status = JobStatus::Running;
         info.error = None;
-        {
-            let mut jobs = self.lock();
-            if jobs.values().filter(|r| r.info.status == JobStatus::Running).count() >= MAX_RUNNING_JOBS {
-                return Err(ResumeError::TooMany);
-            }
-            jobs.insert(id.to_string(), Running { info: info.clone(), stop: stop.clone() });
-        }
+        self.admit(id, Running { info: info.clone(), stop: stop.clone() })?;
         self.publish_status(&info, &dir);
         let jobs = self.clone();
         let job = info.clone();
@@ -349,14 +353,9 @@ impl Jobs {
         let stop = Arc::new(AtomicBool::new(false));
         // The folder first: a job is listed only once it has somewhere to write.
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-        {
-            let mut jobs = self.lock();
-            if jobs.values().filter(|r| r.info.status == JobStatus::Running).count() >= MAX_RUNNING_JOBS {
-                drop(jobs);
-                let _ = std::fs::remove_dir(&dir);
-                return Err(TooManyJobs.into());
-            }
-            jobs.insert(id.clone(), Running { info: info.clone(), stop: stop.clone() });
+        if let Err(e) = self.admit(&id, Running { info: info.clone(), stop: stop.clone() }) {
+            let _ = std::fs::remove_dir(&dir);
+            return Err(e.into());
         }
         self.publish_status(&info, &dir);
         let jobs = self.clone();
