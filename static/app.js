@@ -426,10 +426,8 @@ window.addEventListener("mouseup", async () => {
   st.drag = null;
 });
 
-// Block Stacking: drag a block to push it (an impulse along the drag on the table), click the
-// table to place custom goals; any other drag orbits the camera.
-const KNOCK_PER_METRE = 1.0; // N·s of impulse per metre dragged (a 0.1 kg block)
-const KNOCK_MAX = 0.2;
+// Block Stacking: drag a block and drop it on the table to move it there (off the tower, say),
+// click the table to place custom goals; any other drag orbits the camera.
 $("world3d").addEventListener("pointerdown", (e) => {
   if (!view3d || !st.ready) return;
   if (st.layoutMode) {
@@ -448,20 +446,18 @@ $("world3d").addEventListener("pointerdown", (e) => {
   const block = view3d.pickBlock(e);
   if (block === null || !st.player || st.replay) return;
   view3d.controls.enabled = false;
-  st.knock = { block, from: view3d.tablePoint(e) };
+  st.knock = { block };
 });
 window.addEventListener("pointerup", (e) => {
   if (!st.knock) return;
-  const { block, from } = st.knock;
+  const { block } = st.knock;
   st.knock = null;
   view3d.controls.enabled = true;
   const to = view3d.tablePoint(e);
-  if (!from || !to) return;
-  let ix = (to[0] - from[0]) * KNOCK_PER_METRE, iy = (to[1] - from[1]) * KNOCK_PER_METRE;
-  const n = Math.hypot(ix, iy);
-  if (n > KNOCK_MAX) { ix *= KNOCK_MAX / n; iy *= KNOCK_MAX / n; }
+  if (!to) return;
   try {
-    const frame = full(JSON.parse(st.player.intervene(JSON.stringify({ kind: "impulse", body: `block${block}`, impulse: [ix, iy] }))));
+    // The block lands where it is dropped; the core refuses a drop into another block.
+    const frame = full(JSON.parse(st.player.intervene(JSON.stringify({ kind: "place", body: `block${block}`, xy: [to[0], to[1]] }))));
     st.frames[st.frames.length - 1] = { frame, attention: current()?.attention ?? null };
     st.view = null;
     render();
@@ -472,7 +468,7 @@ $("layout-toggle").onclick = () => {
   $("layout-toggle").classList.toggle("on", st.layoutMode);
   $("layout-note").textContent = st.layoutMode
     ? "Click the table to place goals (a click on a goal stacks on it), then Build it."
-    : "Drag a block with the mouse to push it off; the policy re-plans and rebuilds. Drag elsewhere to orbit the camera.";
+    : "Drag a block off the tower and drop it anywhere on the table; the policy re-plans from there and rebuilds. Drag elsewhere to orbit the camera.";
   render();
 };
 $("layout-clear").onclick = () => { st.layout = []; $("layout-build").disabled = true; $("layout-clear").disabled = true; render(); };

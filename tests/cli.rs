@@ -284,11 +284,15 @@ fn the_intervention_table_has_a_row_per_knock_count() {
     assert_eq!(rows.len(), 5);
     for (k, row) in rows.iter().enumerate() {
         assert_eq!(row["interventions"], k);
-        assert_eq!(row["with_replan"]["episodes"], 2);
+        assert_eq!(row["spawn"]["with_replan"]["episodes"], 2);
+        assert_eq!(row["random"]["without_replan"]["episodes"], 2);
     }
-    // Each knock adds a block's worth of steps, so the oracle rebuilds every time.
+    // Each knock adds a block's worth of steps, so the oracle rebuilds every time, wherever the
+    // block lands.
     for row in &rows {
-        assert_eq!(row["with_replan"]["success_rate"], 1.0, "the oracle rebuilds after re-planning: {row}");
+        for to in ["spawn", "random"] {
+            assert_eq!(row[to]["with_replan"]["success_rate"], 1.0, "the oracle rebuilds after re-planning: {row}");
+        }
     }
     // Tasks without scripted interventions say so.
     let err = tr2(&["eval", "--task", "box-pusher", "--episodes", "1", "--intervention-table"]).unwrap_err();

@@ -312,4 +312,36 @@ mod tests {
         assert!(last.plans >= 2, "plans {}", last.plans);
         assert!(last.success, "the oracle follows the new plan to the goal");
     }
+
+    #[test]
+    fn a_block_dragged_off_the_tower_lands_where_dropped_and_the_plan_starts_there() {
+        let mut p = Player::new("stack-tower-3", 1, TrajConfig::default()).unwrap();
+        p.set_auto_replan(AutoReplan { on_final: true, ..AutoReplan::default() });
+        // Play until block 0 is placed and block 1 is being worked on.
+        let part = |p: &Player| p.env().task().part();
+        while part(&p) == 0 {
+            assert!(!p.step(1).unwrap().is_empty(), "block 0 was never placed");
+        }
+        let goal = p.env().task().as_any().downcast_ref::<crate::task::StackTask>().unwrap().env().layout().goals[0];
+        // Into block 1 (still at its spawn): refused, and nothing moves.
+        let b1 = p.frame().scene["blocks"][1]["at"].clone();
+        let onto: [f32; 2] = [b1[0].as_f64().unwrap() as f32, b1[1].as_f64().unwrap() as f32];
+        let err = p.intervene(&Intervention::Place { body: "block0".into(), xy: onto }).unwrap_err();
+        assert!(err.to_string().contains("`block1` stands in the way"), "{err}");
+        // Behind the tower, where no spawn is: it lands there.
+        let behind = [goal[0], goal[1] + 0.15];
+        let f = p.intervene(&Intervention::Place { body: "block0".into(), xy: behind }).unwrap();
+        let at = &f.scene["blocks"][0]["at"];
+        assert!((at[0].as_f64().unwrap() as f32 - behind[0]).abs() < 1e-5);
+        assert!((at[1].as_f64().unwrap() as f32 - behind[1]).abs() < 1e-5);
+        let plans = f.plans;
+        p.step(1).unwrap();
+        let f = p.frame();
+        assert_eq!(f.plans, plans + 1, "the knock made the plan stale: the player re-planned");
+        // The new plan picks block 0 up from where it was dropped.
+        let start = &f.plan[0];
+        assert!((start[3] - behind[0]).abs() < 0.01 && (start[4] - behind[1]).abs() < 0.01, "{start:?}");
+        let frames = p.step(1500).unwrap();
+        assert!(frames.last().unwrap().success, "the oracle rebuilds the tower from the new plan");
+    }
 }

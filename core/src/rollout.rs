@@ -9,8 +9,8 @@ use burn::tensor::Device;
 use crate::controller::{Controller, PolicyController};
 use crate::env::{Dynamics, EnvError};
 use crate::model::{ActorCritic, ModelConfig};
-use crate::plan::PlanError;
-use crate::task::{self, TaskError};
+use crate::plan::{PlanError, PlanFamily};
+use crate::task::{self, KnockTo, TaskError};
 use crate::traj_env::{TrajConfig, TrajectoryEnv};
 
 /// Training env seeds start here; evaluation seeds stay below it, so the two never overlap.
@@ -104,11 +104,16 @@ pub struct EpisodeOptions {
     pub epsilon: Option<f32>,
     /// Knock this many placed blocks off during each episode (Block Stacking; 0 elsewhere).
     pub interventions: usize,
+    /// Where the knocked blocks land.
+    pub knock_to: KnockTo,
     /// Run the episodes on a training pool of this many layouts (× the task's plan variants)
     /// instead of fresh layouts: episode seed `s` runs entry [`Pool::eval_entry`]`(s)`.
     pub pool: Option<PoolSpec>,
     /// The physics' dynamics (Box Pusher); `None` keeps the task's.
     pub dynamics: Option<Dynamics>,
+    /// Which family the episode's plans come from (re-plans included); episode seed `s` draws
+    /// the heuristic's variant as before, and seeds a generated shape with `s` itself.
+    pub plans: PlanFamily,
 }
 
 impl Default for EpisodeOptions {
@@ -122,8 +127,10 @@ impl Default for EpisodeOptions {
             stride: None,
             epsilon: None,
             interventions: 0,
+            knock_to: KnockTo::Spawn,
             pool: None,
             dynamics: None,
+            plans: PlanFamily::Heuristic,
         }
     }
 }
@@ -223,14 +230,16 @@ pub fn run_episode(
     if let Some(d) = opts.dynamics {
         env.task_mut().set_dynamics(d)?;
     }
-    if !env.task_mut().set_interventions(opts.interventions) && opts.interventions > 0 {
+    if !env.task_mut().set_interventions(opts.interventions, opts.knock_to) && opts.interventions > 0 {
         return Err(RolloutError::Unsupported(format!("{} has no scripted interventions", env.task().info().id)));
     }
     let (reset_seed, variant) = match opts.pool {
         Some(p) => Pool::new(p.layouts, p.variants, env.task().info().plan_variants).eval_entry(seed),
         None => (seed, (seed % 4) as usize),
     };
-    let mut obs = env.reset_variant(reset_seed, variant)?;
+    // A generated shape is drawn from the episode's seed; a pool entry's variant picks the heuristic's.
+    let draw = if opts.plans.is_heuristic() { variant as u64 } else { reset_seed };
+    let mut obs = env.reset_drawn(reset_seed, opts.plans, draw)?;
     let replan_after = opts.replan_after.unwrap_or(env.task().info().replan_after);
     let mut digest = EpisodeDigest::new(&obs.obs);
     let (mut ret, mut steps, mut since_plan) = (0.0f32, 0usize, 0usize);
@@ -248,7 +257,9 @@ pub fn run_episode(
         }
         let stuck = (env.plan_done() || env.plan_stale()) && !r.info.success;
         if opts.replan && env.plans_made() < opts.max_plans && (stuck || since_plan >= replan_after) {
-            obs = env.replan(variant)?;
+            // A re-plan of a generated family draws a new shape from where the episode stands.
+            let draw = if opts.plans.is_heuristic() { draw } else { draw.wrapping_add(env.plans_made() as u64) };
+            obs = env.replan_drawn(opts.plans, draw)?;
             since_plan = 0;
         }
     };

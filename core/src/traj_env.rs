@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::env::{EnvError, Intervention, StepInfo, StepResult};
 use crate::model::ModelConfig;
-use crate::plan::{PlanConfig, PlanError, PlanTokens, ProcessedPlan};
+use crate::plan::{PlanConfig, PlanError, PlanFamily, PlanTokens, ProcessedPlan};
 use crate::reward::{self, MatchState, RewardConfig};
 use crate::task::TaskEnv;
 
@@ -276,8 +276,14 @@ impl TrajectoryEnv {
 
     /// Starts an episode from `seed` and plans it with the heuristic's `variant` (a pool entry).
     pub fn reset_variant(&mut self, seed: u64, variant: usize) -> Result<TrajObs, PlanError> {
+        self.reset_drawn(seed, PlanFamily::Heuristic, variant as u64)
+    }
+
+    /// Starts an episode from `seed` and plans it with a plan of `family` (`draw` as in
+    /// [`TaskEnv::plan_drawn`]).
+    pub fn reset_drawn(&mut self, seed: u64, family: PlanFamily, draw: u64) -> Result<TrajObs, PlanError> {
         self.obs = self.task.reset(seed);
-        let raw = self.task.plan(variant)?;
+        let raw = self.task.plan_drawn(family, draw)?;
         self.plans_made = 0;
         self.install_plan(&raw, true)?;
         self.over = false;
@@ -296,7 +302,12 @@ impl TrajectoryEnv {
 
     /// Re-plans from f(current low-level state) with the heuristic; the matcher and frame window restart.
     pub fn replan(&mut self, variant: usize) -> Result<TrajObs, PlanError> {
-        let raw = self.task.plan(variant)?;
+        self.replan_drawn(PlanFamily::Heuristic, variant as u64)
+    }
+
+    /// Re-plans from f(current low-level state) with a plan of `family`.
+    pub fn replan_drawn(&mut self, family: PlanFamily, draw: u64) -> Result<TrajObs, PlanError> {
+        let raw = self.task.plan_drawn(family, draw)?;
         self.install_plan(&raw, true)?;
         Ok(self.observe())
     }

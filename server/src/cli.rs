@@ -11,8 +11,9 @@ use serde_json::json;
 use tr2_core::controller::{Controller, PolicyController, RandomController};
 use tr2_core::env::Dynamics;
 use tr2_core::model::checkpoint::Checkpoint;
+use tr2_core::plan::PlanFamily;
 use tr2_core::rollout::{self, EpisodeOptions, PoolSpec};
-use tr2_core::task;
+use tr2_core::task::{self, KnockTo};
 use tr2_core::traj_env::{TrajConfig, TrajectoryEnv};
 
 /// tr2: abstract-to-executable trajectory translation (TR², ICML 2023).
@@ -187,8 +188,12 @@ struct EpisodeArgs {
     /// Knock K placed blocks off per episode (Block Stacking), each right after it is placed.
     #[arg(long, default_value_t = 0)]
     interventions: usize,
-    /// Run K = 0…4 interventions, each without and with re-planning, and print the table
-    /// (the paper's Fig. 5, left); ignores --interventions and --replan.
+    /// Where knocked blocks land: `spawn` (back in the spawn area, the reference's) or `random`
+    /// (anywhere on the table off the build, clear of the other blocks).
+    #[arg(long, default_value_t = KnockTo::Spawn)]
+    knock_to: KnockTo,
+    /// Run K = 0…4 interventions, each without and with re-planning, for both knock targets, and
+    /// print the table (the paper's Fig. 5, left); ignores --interventions, --replan and --knock-to.
     #[arg(long)]
     intervention_table: bool,
     /// Evaluate on a training pool's layouts (the paper's protocol for its train rows) instead of
@@ -203,11 +208,15 @@ struct EpisodeArgs {
     /// own (rapier for the oracle and unlabelled checkpoints).
     #[arg(long)]
     dynamics: Option<Dynamics>,
+    /// Which plans the episodes follow: `heuristic` (the paper's), or a generated family of the
+    /// shapes people draw: `line`, `bend`, or `arc` (held out: no shipped config trains on it).
+    #[arg(long, default_value_t = PlanFamily::Heuristic)]
+    plans: PlanFamily,
 }
 
 impl EpisodeArgs {
     fn options(&self) -> EpisodeOptions {
-        self.options_with(self.replan, self.interventions)
+        self.options_with(self.replan, self.interventions, self.knock_to)
     }
 
     /// The options for a checkpoint: its own dynamics unless `--dynamics` says otherwise.
@@ -219,8 +228,8 @@ impl EpisodeArgs {
         Ok(opts)
     }
 
-    /// The options with re-planning and the knock count set explicitly (the intervention table).
-    fn options_with(&self, replan: bool, interventions: usize) -> EpisodeOptions {
+    /// The options with re-planning and the knocks set explicitly (the intervention table).
+    fn options_with(&self, replan: bool, interventions: usize, knock_to: KnockTo) -> EpisodeOptions {
         EpisodeOptions {
             stop_on_success: true,
             replan,
@@ -230,8 +239,10 @@ impl EpisodeArgs {
             stride: self.stride,
             epsilon: self.epsilon,
             interventions,
+            knock_to,
             pool: self.pool.map(|layouts| PoolSpec { layouts, variants: self.pool_variants }),
             dynamics: self.dynamics,
+            plans: self.plans,
         }
     }
 }
@@ -588,24 +599,40 @@ fn intervention_table(
     };
     if !json {
         writeln!(out, "{task_id}, {episodes} episodes from seed {seed}: success with K knocks")?;
-        writeln!(out, "| K | without re-planning | with re-planning |")?;
-        writeln!(out, "|---|---|---|")?;
+        writeln!(
+            out,
+            "| K | to spawn, without re-planning | to spawn, with re-planning | anywhere, without re-planning | anywhere, with re-planning |"
+        )?;
+        writeln!(out, "|---|---|---|---|---|")?;
     }
     for k in 0..=4 {
-        let mut row = Vec::new();
-        for replan in [false, true] {
-            let mut opts = args.options_with(replan, k);
-            if let (None, Some(ck)) = (opts.dynamics, &policy) {
-                opts.dynamics = Some(ck.header.dynamics.parse().map_err(anyhow::Error::msg)?);
+        let mut row: Vec<rollout::EvalReport> = Vec::new();
+        for to in KnockTo::ALL {
+            for replan in [false, true] {
+                // With no knocks the target changes nothing: measure it once.
+                if k == 0 && to != KnockTo::Spawn {
+                    let same = row[usize::from(replan)].clone();
+                    row.push(same);
+                    continue;
+                }
+                let mut opts = args.options_with(replan, k, to);
+                if let (None, Some(ck)) = (opts.dynamics, &policy) {
+                    opts.dynamics = Some(ck.header.dynamics.parse().map_err(anyhow::Error::msg)?);
+                }
+                row.push(rollout::evaluate(task_id, &traj, episodes, seed, &opts, &make)?.0);
             }
-            row.push(rollout::evaluate(task_id, &traj, episodes, seed, &opts, &make)?.0);
         }
         if json {
-            let v = json!({"interventions": k, "without_replan": row[0], "with_replan": row[1]});
+            let v = json!({
+                "interventions": k,
+                "spawn": {"without_replan": row[0], "with_replan": row[1]},
+                "random": {"without_replan": row[2], "with_replan": row[3]},
+            });
             writeln!(out, "{}", serde_json::to_string(&v)?)?;
         } else {
             let cell = |r: &rollout::EvalReport| format!("{:.1}% ± {:.1}%", 100.0 * r.success_rate, 100.0 * r.stderr);
-            writeln!(out, "| {k} | {} | {} |", cell(&row[0]), cell(&row[1]))?;
+            let cells: Vec<String> = row.iter().map(cell).collect();
+            writeln!(out, "| {k} | {} |", cells.join(" | "))?;
         }
     }
     Ok(())

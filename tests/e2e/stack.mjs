@@ -1,6 +1,6 @@
 // Block Stacking in headless Chromium (WebGL through SwiftShader), driven by tests/browser.rs.
-// Env: TR2_URL, CHROMIUM, SHOTS. Loads a tower, plays it with the oracle, knocks the placed block
-// off with a mouse drag, and checks that the plan count grows and the tower is finished; then
+// Env: TR2_URL, CHROMIUM, SHOTS. Loads a tower, plays it with the oracle, drags the placed block
+// off and drops it behind the build, and checks that the plan count grows and the tower is finished; then
 // places a custom layout by clicking the table and builds it.
 // Prints one JSON line `RESULT {...}`; exits non-zero on the first failed check.
 
@@ -50,12 +50,19 @@ assert.ok(dist(s.blocks[0].at, s.goals[0]) < 0.025, "block 0 was placed on its g
 const plansBefore = s.plans;
 await page.screenshot({ path: `${env.SHOTS}/13-stack-first-placed.png` });
 
-// 3. Knock block 0 off with a drag, and watch the policy re-plan and rebuild.
+// 3. Drag block 0 off the tower and drop it behind the build, where no plan went: it lands there,
+// and the policy re-plans from there and rebuilds.
 const [x0, y0] = await pagePoint(s.blocks[0].at);
+const drop = [s.goals[0][0], s.goals[0][1] + 0.15, 0];
+const [x1, y1] = await pagePoint(drop);
 await page.mouse.move(x0, y0);
 await page.mouse.down();
-await page.mouse.move(x0 + 60, y0 + 40, { steps: 5 });
+await page.mouse.move(x1, y1, { steps: 5 });
 await page.mouse.up();
+s = await state();
+assert.ok(Math.hypot(s.blocks[0].at[0] - drop[0], s.blocks[0].at[1] - drop[1]) < 0.01,
+  `block 0 lands where it was dropped: ${JSON.stringify(s.blocks[0].at)} vs ${JSON.stringify(drop)}`);
+result.dropped_at = s.blocks[0].at;
 await page.click("#play");
 await waitFor((b) => {
   const st = window.tr2.state();

@@ -129,6 +129,14 @@ pub enum EnvError {
     /// An intervention held NaN or an infinity.
     #[error("intervention holds a non-finite value")]
     NonFiniteIntervention,
+    /// A body would be placed into another one.
+    #[error("`{body}` cannot be placed there: `{other}` stands in the way")]
+    Occupied {
+        /// The body being placed.
+        body: String,
+        /// The body in the way.
+        other: String,
+    },
 }
 
 /// A person's push on the world during an episode (a drag or a kick in the workbench).

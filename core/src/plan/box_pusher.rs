@@ -3,7 +3,9 @@
 //!
 //! High-level state: `[agent_x, agent_y, box_x, box_y]`.
 
-use super::{MAX_PLAN_POINTS, PlanError, StateLayout, validate_points};
+use rand::RngExt;
+
+use super::{MAX_PLAN_POINTS, PlanError, PlanFamily, StateLayout, validate_points};
 use crate::env::BoxPusherLayout;
 
 /// Agent displacement per dream step (action 1 · 4 · 0.01 s).
@@ -142,26 +144,158 @@ pub fn heuristic(layout: &BoxPusherLayout, order: AxisOrder) -> Result<Vec<Vec<f
     Ok(d.states)
 }
 
-/// Dreams a plan from a person's sketch: the agent walks the polyline from its
-/// current position in steps of [`DREAM_STEP`], and the box attaches when reached.
+/// Dreams a plan from a person's sketch: the agent walks the polyline from its current
+/// position, and the box attaches when reached. The polyline is first resampled by arc length at
+/// [`DREAM_STEP`], so that a fast stroke (few mouse events) and a slow one (many) along the same
+/// path dream the same plan.
 pub fn from_sketch(layout: &BoxPusherLayout, sketch: &[[f32; 2]], world_half: f32) -> Result<Vec<Vec<f32>>, PlanError> {
     validate_points(sketch, 2, &[-world_half; 2], &[world_half; 2])?;
     let mut d = Dream::new(layout);
-    for target in sketch {
-        loop {
-            let gap = [target[0] - d.agent[0], target[1] - d.agent[1]];
-            let len = (gap[0] * gap[0] + gap[1] * gap[1]).sqrt();
-            if len < 1e-6 {
-                break;
-            }
-            let s = DREAM_STEP.min(len) / len;
-            d.shift([gap[0] * s, gap[1] * s]);
-            if d.states.len() > MAX_PLAN_POINTS {
-                return Err(PlanError::TooLong { len: d.states.len() });
-            }
+    let mut path = Vec::with_capacity(sketch.len() + 1);
+    path.push(layout.agent);
+    path.extend_from_slice(sketch);
+    for p in arc_length_points(&path, DREAM_STEP) {
+        d.shift([p[0] - d.agent[0], p[1] - d.agent[1]]);
+        if d.states.len() > MAX_PLAN_POINTS {
+            return Err(PlanError::TooLong { len: d.states.len() });
         }
     }
     Ok(d.states)
+}
+
+/// Points along the polyline `path` every `spacing` of arc length, its start left out and its
+/// end kept; repeated points add nothing.
+fn arc_length_points(path: &[[f32; 2]], spacing: f32) -> Vec<[f32; 2]> {
+    let mut out = Vec::new();
+    // Arc length already walked past the last emitted point.
+    let mut carried = 0.0f32;
+    for w in path.windows(2) {
+        let len = dist(w[0], w[1]);
+        if len < 1e-6 {
+            continue;
+        }
+        let mut s = spacing - carried;
+        while s <= len + 1e-6 {
+            let t = (s / len).min(1.0);
+            out.push([w[0][0] + (w[1][0] - w[0][0]) * t, w[0][1] + (w[1][1] - w[0][1]) * t]);
+            s += spacing;
+        }
+        carried = len - (s - spacing);
+    }
+    let end = *path.last().expect("a path holds its start");
+    if out.last().is_none_or(|p| dist(*p, end) > 1e-4) && dist(path[0], end) > 1e-6 {
+        out.push(end);
+    }
+    out
+}
+
+/// Box centres of a generated carry stay this far inside the plan's world, so that the agent
+/// holding the box stays inside it too (the box hangs at most [`ATTACH_DIST`] off the agent).
+const CARRY_MARGIN: f32 = 0.2;
+/// Agent waypoints of a generated approach stay this far inside the plan's world.
+const APPROACH_MARGIN: f32 = 0.05;
+/// Points per generated arc.
+const ARC_POINTS: usize = 10;
+
+/// Dreams a plan of a non-heuristic `family` for `layout`: the agent walks a path of that shape
+/// to the box, attaches it, and carries it along a path of that shape to the goal. `draw` seeds
+/// the shape, so the same draw gives the same plan. The heuristic's draw picks its variant.
+pub fn generated(
+    layout: &BoxPusherLayout,
+    family: PlanFamily,
+    draw: u64,
+    world_half: f32,
+) -> Result<Vec<Vec<f32>>, PlanError> {
+    // Each family draws from its own stream, so that `bend` and `arc` of one draw are unrelated.
+    let mut rng = crate::rng(draw ^ (family as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
+    let (approach, carry) = match family {
+        PlanFamily::Heuristic => return heuristic(layout, AxisOrder::variant(draw as usize)),
+        PlanFamily::Line => (vec![layout.box_], vec![layout.goal]),
+        PlanFamily::Bend => {
+            let approach_bends = rng.random_range(0..=1);
+            let carry_bends = rng.random_range(1..=2);
+            (
+                bent(layout.agent, layout.box_, approach_bends, &mut rng),
+                bent(layout.box_, layout.goal, carry_bends, &mut rng),
+            )
+        }
+        PlanFamily::Arc => (arc(layout.agent, layout.box_, &mut rng), arc(layout.box_, layout.goal, &mut rng)),
+    };
+    let clamp = |p: [f32; 2], margin: f32| p.map(|v| v.clamp(-(world_half - margin), world_half - margin));
+    let approach: Vec<[f32; 2]> = approach.into_iter().map(|p| clamp(p, APPROACH_MARGIN)).collect();
+    let mut carry: Vec<[f32; 2]> = carry.into_iter().map(|p| clamp(p, CARRY_MARGIN)).collect();
+    // The carry ends on the true goal, wherever the margin would put it.
+    *carry.last_mut().expect("a carry ends at the goal") = layout.goal;
+    dream_paths(layout, &approach, &carry)
+}
+
+/// Walks the agent through `approach` until the box attaches (the last approach point is the
+/// box), then moves the box through the `carry` points, the agent holding it.
+fn dream_paths(
+    layout: &BoxPusherLayout,
+    approach: &[[f32; 2]],
+    carry: &[[f32; 2]],
+) -> Result<Vec<Vec<f32>>, PlanError> {
+    let mut d = Dream::new(layout);
+    let toward = |from: [f32; 2], to: [f32; 2]| {
+        let gap = [to[0] - from[0], to[1] - from[1]];
+        let len = (gap[0] * gap[0] + gap[1] * gap[1]).sqrt();
+        if len < 1e-6 { None } else { Some(gap.map(|g| g * DREAM_STEP.min(len) / len)) }
+    };
+    'approach: for target in approach {
+        while let Some(delta) = toward(d.agent, *target) {
+            if d.carried {
+                break 'approach;
+            }
+            d.budget_left()?;
+            d.shift(delta);
+        }
+    }
+    if !d.carried {
+        return Err(PlanError::PlannerFailed { steps: d.states.len() });
+    }
+    for target in carry {
+        while let Some(delta) = toward(d.box_, *target) {
+            d.budget_left()?;
+            d.shift(delta);
+        }
+    }
+    Ok(d.states)
+}
+
+/// A polyline from `a` to `b` (`b` included, `a` not) through `bends` random corners, each
+/// pushed sideways by up to half the distance.
+fn bent(a: [f32; 2], b: [f32; 2], bends: usize, rng: &mut crate::Rng) -> Vec<[f32; 2]> {
+    let len = dist(a, b);
+    let normal = if len < 1e-6 { [0.0, 0.0] } else { [-(b[1] - a[1]) / len, (b[0] - a[0]) / len] };
+    let mut ts: Vec<f32> = (0..bends).map(|_| rng.random_range(0.2..0.8)).collect();
+    ts.sort_by(f32::total_cmp);
+    let mut out: Vec<[f32; 2]> = ts
+        .into_iter()
+        .map(|t| {
+            let off = rng.random_range(-0.5..0.5) * len;
+            [a[0] + (b[0] - a[0]) * t + normal[0] * off, a[1] + (b[1] - a[1]) * t + normal[1] * off]
+        })
+        .collect();
+    out.push(b);
+    out
+}
+
+/// A quadratic Bézier arc from `a` to `b` (`b` included, `a` not) that bows to a random side by
+/// 20–60% of the distance.
+fn arc(a: [f32; 2], b: [f32; 2], rng: &mut crate::Rng) -> Vec<[f32; 2]> {
+    let len = dist(a, b);
+    let normal = if len < 1e-6 { [0.0, 0.0] } else { [-(b[1] - a[1]) / len, (b[0] - a[0]) / len] };
+    let side = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+    let bow = side * rng.random_range(0.2..0.6) * len;
+    let c = [(a[0] + b[0]) / 2.0 + normal[0] * bow, (a[1] + b[1]) / 2.0 + normal[1] * bow];
+    (1..=ARC_POINTS)
+        .map(|i| {
+            let t = i as f32 / ARC_POINTS as f32;
+            let (u, v, w) = ((1.0 - t) * (1.0 - t), 2.0 * (1.0 - t) * t, t * t);
+            [u * a[0] + v * c[0] + w * b[0], u * a[1] + v * c[1] + w * b[1]]
+        })
+        .collect()
 }
 
 fn dist(a: [f32; 2], b: [f32; 2]) -> f32 {
@@ -221,6 +355,78 @@ mod tests {
         let last = states.last().unwrap();
         assert!((last[0] - 0.0).abs() < 1e-5 && (last[1] - 0.4).abs() < 1e-5);
         assert!(last[3] > 0.3, "box carried north: {last:?}");
+    }
+
+    #[test]
+    fn a_fast_stroke_and_a_slow_one_dream_the_same_plan() {
+        let l = scene();
+        let fast = from_sketch(&l, &[[0.0, -0.2], [0.0, 0.4], [0.5, 0.5]], 1.0).unwrap();
+        // The same path drawn slowly: a mouse event every 7 mm.
+        let mut slow = Vec::new();
+        for w in [[-0.4, -0.3], [0.0, -0.2], [0.0, 0.4], [0.5, 0.5]].windows(2) {
+            let n = (dist(w[0], w[1]) / 0.007).ceil() as usize;
+            slow.extend((1..=n).map(|i| {
+                let t = i as f32 / n as f32;
+                [w[0][0] + (w[1][0] - w[0][0]) * t, w[0][1] + (w[1][1] - w[0][1]) * t]
+            }));
+        }
+        let slow = from_sketch(&l, &slow, 1.0).unwrap();
+        assert_eq!(fast.len(), slow.len());
+        for (a, b) in fast.iter().zip(&slow) {
+            assert!(a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-4), "{a:?} vs {b:?}");
+        }
+        // Steps are one dream step apart, corners and the end aside.
+        let full = fast.windows(2).filter(|w| (dist([w[0][0], w[0][1]], [w[1][0], w[1][1]]) - DREAM_STEP).abs() < 1e-4);
+        assert!(full.count() + 4 >= fast.len() - 1);
+    }
+
+    #[test]
+    fn every_family_carries_the_box_to_the_goal_inside_the_world() {
+        let mut rng = crate::rng(7);
+        for family in PlanFamily::ALL {
+            for draw in 0..50u64 {
+                let l = BoxPusherLayout {
+                    goal: [rng.random_range(-0.75..0.75), rng.random_range(-0.75..0.75)],
+                    agent: [rng.random_range(-0.55..0.55), rng.random_range(-0.55..0.55)],
+                    box_: [rng.random_range(-0.55..0.55), rng.random_range(-0.55..0.55)],
+                    obstacles: vec![],
+                };
+                if dist(l.agent, l.box_) < 0.2 || dist(l.box_, l.goal) < 0.2 {
+                    continue;
+                }
+                let states = generated(&l, family, draw, 0.95).unwrap_or_else(|e| panic!("{family} {draw}: {e}"));
+                let last = states.last().unwrap();
+                assert!(dist([last[2], last[3]], l.goal) < GOAL_TOL, "{family} {draw}: ends at {last:?}");
+                assert!(
+                    validate_points(&states, 4, &[-0.95; 4], &[0.95; 4]).is_ok(),
+                    "{family} {draw} leaves the world"
+                );
+                for w in states.windows(2) {
+                    assert!(dist([w[0][0], w[0][1]], [w[1][0], w[1][1]]) <= DREAM_STEP + 1e-5);
+                }
+                assert_eq!(states, generated(&l, family, draw, 0.95).unwrap(), "a draw is reproducible");
+            }
+        }
+    }
+
+    #[test]
+    fn families_differ_in_shape() {
+        let l = scene();
+        let line = generated(&l, PlanFamily::Line, 3, 0.95).unwrap();
+        let arc = generated(&l, PlanFamily::Arc, 3, 0.95).unwrap();
+        let heur = generated(&l, PlanFamily::Heuristic, 1, 0.95).unwrap();
+        assert_eq!(heur, heuristic(&l, AxisOrder::variant(1)).unwrap());
+        // A straight approach moves both coordinates from the first step; the heuristic moves one.
+        assert!(line[1][0] != line[0][0] && line[1][1] != line[0][1]);
+        // The arc bows away from the straight carry: its farthest box lies well off the line.
+        let off = |p: &Vec<f32>| {
+            let (a, b) = (l.box_, l.goal);
+            let n = [-(b[1] - a[1]), b[0] - a[0]];
+            ((p[2] - a[0]) * n[0] + (p[3] - a[1]) * n[1]).abs() / (n[0] * n[0] + n[1] * n[1]).sqrt()
+        };
+        let bow = arc.iter().map(off).fold(0.0, f32::max);
+        let straight = line.iter().map(off).fold(0.0, f32::max);
+        assert!(bow > 0.1 && straight < 0.05, "arc bows {bow}, line {straight}");
     }
 
     #[test]

@@ -8,7 +8,7 @@ pub mod stack;
 
 pub use process::{PlanConfig, PlanTokens, ProcessedPlan, resample, subsample};
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Most points a plan or sketch may hold.
 pub const MAX_PLAN_POINTS: usize = 4096;
@@ -88,6 +88,71 @@ pub enum PlanError {
     /// The preprocessing settings cannot produce a plan (e.g. `max_len` below 2).
     #[error("invalid plan settings: {0}")]
     Settings(String),
+    /// The task's abstract env has no generator of this family.
+    #[error("task `{task}` has no `{family}` plans; it has: {known}")]
+    Family {
+        /// The task's id.
+        task: String,
+        /// The family asked for.
+        family: PlanFamily,
+        /// The families the task has, comma-separated.
+        known: String,
+    },
+}
+
+/// A family of abstract plans for one layout. The heuristic is the paper's planner; the others
+/// dream the shapes people draw, with the same magic point mass, so that a policy can be trained
+/// and measured on plans that are not axis-aligned (RT-Trajectory and RT-Sketch train on varied
+/// plan shapes for the same reason).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PlanFamily {
+    /// The task's heuristic planner and its variants (the paper's plans).
+    #[default]
+    Heuristic,
+    /// Straight lines: to the object, then to the goal.
+    Line,
+    /// Polylines with one or two random bends on the way to the object and on the carry.
+    Bend,
+    /// Smooth arcs to the object and to the goal. Held out: no shipped config trains on it, so
+    /// its figure measures plans of a shape training never showed.
+    Arc,
+}
+
+impl PlanFamily {
+    /// Every family, for help texts and errors.
+    pub const ALL: [PlanFamily; 4] = [PlanFamily::Heuristic, PlanFamily::Line, PlanFamily::Bend, PlanFamily::Arc];
+
+    /// The name configs and the CLI use.
+    pub fn name(self) -> &'static str {
+        match self {
+            PlanFamily::Heuristic => "heuristic",
+            PlanFamily::Line => "line",
+            PlanFamily::Bend => "bend",
+            PlanFamily::Arc => "arc",
+        }
+    }
+
+    /// Whether this is [`PlanFamily::Heuristic`], the family a config without the field means.
+    pub fn is_heuristic(&self) -> bool {
+        *self == PlanFamily::Heuristic
+    }
+}
+
+impl std::str::FromStr for PlanFamily {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Self::ALL.into_iter().find(|f| f.name() == s).ok_or_else(|| {
+            let known: Vec<_> = Self::ALL.iter().map(|f| f.name()).collect();
+            format!("unknown plan family `{s}`; known: {}", known.join(", "))
+        })
+    }
+}
+
+impl std::fmt::Display for PlanFamily {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
 }
 
 /// Checks a list of points against a layout: non-empty, right dimension, finite, inside the world, bounded count.

@@ -409,6 +409,7 @@ mod tests {
             warm_start: Some(ws),
             validation: Default::default(),
             env: Default::default(),
+            plan: Default::default(),
         }
     }
 
@@ -458,6 +459,7 @@ mod tests {
             warm_start: Some(WarmStartConfig { shift_xy: 0.0, ..ws.clone() }),
             validation: Default::default(),
             env: Default::default(),
+            plan: Default::default(),
         };
         gc.validate().unwrap();
         let shifted = TrainConfig { warm_start: Some(ws), ..gc };
@@ -533,6 +535,7 @@ mod tests {
             warm_start: Some(WarmStartConfig { shift_z: 0.1, ..tiny() }),
             validation: Default::default(),
             env: Default::default(),
+            plan: Default::default(),
         };
         assert!(cfg.validate().is_err_and(|e| e.contains("shift_z")), "the height frame pins the goal at 0");
     }

@@ -13,6 +13,7 @@ use burn::module::Module;
 use burn::optim::{AdamConfig, GradientsAccumulator, GradientsParams, ModuleOptimizer, OptimizerRecord};
 use burn::tensor::{Device, Tensor, TensorData};
 use rand::RngExt;
+use rand::distr::weighted::WeightedIndex;
 use rand::seq::SliceRandom;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
@@ -22,6 +23,7 @@ use crate::env::Dynamics;
 use crate::model::checkpoint::{Checkpoint, CheckpointHeader, FORMAT_VERSION};
 use crate::model::policy::{StepInput, gaussian_log_prob_dims, tensor2};
 use crate::model::{ActorCritic, Arch, FrameBatch, ModelConfig, PlanBatch, PolicyCache};
+use crate::plan::PlanFamily;
 use crate::rollout::{self, EpisodeOptions, EvalReport, Pool, RolloutError, TRAIN_SEED_BASE};
 use crate::task::{self, TaskEnv, TaskError};
 use crate::traj_env::{TrajConfig, TrajObs, TrajectoryEnv};
@@ -142,6 +144,44 @@ pub struct TrainConfig {
     /// Which episodes training draws (a fresh layout each, or a fixed pool).
     #[serde(default, skip_serializing_if = "EnvConfig::is_default")]
     pub env: EnvConfig,
+    /// Which plans training episodes follow (the heuristic's alone, or a mix of families).
+    #[serde(default, skip_serializing_if = "PlanMixConfig::is_default")]
+    pub plan: PlanMixConfig,
+}
+
+/// The plan families training episodes follow, one drawn per episode.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanMixConfig {
+    /// Families drawn from; empty means the heuristic alone, the paper's plans.
+    #[serde(default)]
+    pub generators: Vec<PlanFamily>,
+    /// Relative weight of each generator, in the same order; empty means equal weights.
+    #[serde(default)]
+    pub weights: Vec<f32>,
+}
+
+impl PlanMixConfig {
+    /// Whether every field has its default (then configs and headers leave the section out).
+    pub fn is_default(&self) -> bool {
+        self == &Self::default()
+    }
+
+    /// The weighted draw over the generators; `None` for the heuristic alone.
+    fn index(&self) -> Result<Option<WeightedIndex<f32>>, String> {
+        if self.generators.is_empty() {
+            return Ok(None);
+        }
+        let weights = if self.weights.is_empty() { vec![1.0; self.generators.len()] } else { self.weights.clone() };
+        if weights.len() != self.generators.len() {
+            return Err(format!(
+                "plan.weights has {} entries for {} plan.generators",
+                weights.len(),
+                self.generators.len()
+            ));
+        }
+        WeightedIndex::new(&weights).map(Some).map_err(|e| format!("plan.weights: {e}"))
+    }
 }
 
 /// Where training episodes come from.
@@ -168,6 +208,19 @@ impl EnvConfig {
     pub fn is_default(&self) -> bool {
         self == &Self::default()
     }
+}
+
+/// This epoch's streams of episode starts: pool entries and plan families.
+struct Starts {
+    pool: Option<(Pool, crate::Rng)>,
+    plans: Option<(WeightedIndex<f32>, crate::Rng)>,
+}
+
+/// How one training episode starts.
+struct Start {
+    seed: u64,
+    family: PlanFamily,
+    draw: u64,
 }
 
 /// The largest `env.train_pool`: far more layouts than an epoch visits, far fewer than the seed range.
@@ -225,6 +278,7 @@ impl TrainConfig {
                 return Err("warm_start.shift_z and model.goal_frame_z exclude each other".into());
             }
         }
+        self.plan.index()?;
         if self.env.train_pool > MAX_TRAIN_POOL {
             return Err(format!("env.train_pool is {}, the most is {MAX_TRAIN_POOL}", self.env.train_pool));
         }
@@ -236,6 +290,13 @@ impl TrainConfig {
         }
         let p = &self.ppo;
         let t = self.make_task()?;
+        for &family in &self.plan.generators {
+            let mut probe = self.make_task()?;
+            probe.reset(TRAIN_SEED_BASE);
+            if let Err(e @ crate::plan::PlanError::Family { .. }) = probe.plan_drawn(family, 0) {
+                return Err(format!("plan.generators: {e}"));
+            }
+        }
         if p.n_envs == 0 || p.steps_per_epoch == 0 || p.minibatch == 0 || p.passes == 0 {
             return Err("ppo.n_envs, ppo.steps_per_epoch, ppo.minibatch and ppo.passes must be at least 1".into());
         }
@@ -609,15 +670,32 @@ impl Trainer {
         (layouts > 0).then(|| (Pool::new(layouts, self.cfg.env.pool_variants, variants), crate::rng(stream)))
     }
 
-    /// The env seed and plan variant of env `env`'s `episode`-th episode this epoch: a fresh
-    /// layout (variant `seed % 4`, as [`TrajectoryEnv::reset`]), or a uniform draw from the pool.
-    fn episode_start(&self, env: usize, episode: usize, pool: &mut Option<(Pool, crate::Rng)>) -> (u64, usize) {
-        match pool {
+    /// This epoch's stream of plan families, on a stream of its own so that a run without a mix
+    /// draws its layouts exactly as before; `None` for the heuristic alone.
+    fn plan_mix(&self) -> Option<(WeightedIndex<f32>, crate::Rng)> {
+        let stream = self.cfg.seed ^ 0x706c_616e ^ (self.epoch as u64).wrapping_mul(0x8ebc_6af0_9c88_c6e3);
+        // `validate` has checked the weights.
+        self.cfg.plan.index().ok().flatten().map(|index| (index, crate::rng(stream)))
+    }
+
+    /// How env `env`'s `episode`-th episode this epoch starts: its env seed, from a fresh layout
+    /// or a uniform draw from the pool, and its plan: the heuristic's variant (`seed % 4`, as
+    /// [`TrajectoryEnv::reset`], or the pool entry's), or a family drawn from the mix.
+    fn episode_start(&self, env: usize, episode: usize, starts: &mut Starts) -> Start {
+        let (seed, variant) = match &mut starts.pool {
             Some((pool, rng)) => pool.entry(rng.random_range(0..pool.len() as u64)),
             None => {
                 let seed = self.env_seed(env, episode);
                 (seed, (seed % 4) as usize)
             }
+        };
+        match &mut starts.plans {
+            Some((index, rng)) => {
+                let family = self.cfg.plan.generators[index.sample(rng)];
+                let draw = if family.is_heuristic() { variant as u64 } else { rng.random() };
+                Start { seed, family, draw }
+            }
+            None => Start { seed, family: PlanFamily::Heuristic, draw: variant as u64 },
         }
     }
 
@@ -632,11 +710,11 @@ impl Trainer {
         let mut envs: Vec<TrajectoryEnv> = Vec::with_capacity(p.n_envs);
         let mut obs = Vec::with_capacity(p.n_envs);
         let mut episodes = vec![0usize; p.n_envs];
-        let mut pool = self.pool();
+        let mut starts = Starts { pool: self.pool(), plans: self.plan_mix() };
         for i in 0..p.n_envs {
             let mut env = TrajectoryEnv::new(self.cfg.make_task()?, traj_cfg.clone());
-            let (seed, variant) = self.episode_start(i, 0, &mut pool);
-            obs.push(env.reset_variant(seed, variant).map_err(|e| e.to_string())?);
+            let st = self.episode_start(i, 0, &mut starts);
+            obs.push(env.reset_drawn(st.seed, st.family, st.draw).map_err(|e| e.to_string())?);
             envs.push(env);
         }
         // Guided runs label every state the policy visits; an oracle may keep per-episode state.
@@ -731,8 +809,8 @@ impl Trainer {
                 pending_next = false;
                 for &i in &ended {
                     episodes[i] += 1;
-                    let (seed, variant) = self.episode_start(i, episodes[i], &mut pool);
-                    obs[i] = envs[i].reset_variant(seed, variant).map_err(|e| e.to_string())?;
+                    let st = self.episode_start(i, episodes[i], &mut starts);
+                    obs[i] = envs[i].reset_drawn(st.seed, st.family, st.draw).map_err(|e| e.to_string())?;
                     if guided {
                         oracles[i] = envs[i].task().oracle();
                     }
@@ -1053,6 +1131,7 @@ mod tests {
             warm_start: None,
             validation: ValidationConfig::default(),
             env: EnvConfig::default(),
+            plan: Default::default(),
         }
     }
 
@@ -1360,5 +1439,40 @@ mod tests {
         assert!(TrainConfig { model: huge, ..good.clone() }.validate().unwrap_err().contains("parameters"));
         let many = PpoConfig { n_envs: 1 << 20, steps_per_epoch: 1 << 20, ..PpoConfig::default() };
         assert!(TrainConfig { ppo: many, ..good }.validate().unwrap_err().contains("ppo.n_envs"));
+    }
+
+    #[test]
+    fn a_plan_mix_draws_each_family_and_bad_mixes_are_refused() {
+        let good = box_pusher_run(0, PpoConfig::default());
+        let mixed =
+            PlanMixConfig { generators: vec![PlanFamily::Heuristic, PlanFamily::Bend], weights: vec![1.0, 3.0] };
+        let cfg = TrainConfig { plan: mixed.clone(), ..good.clone() };
+        cfg.validate().unwrap();
+        let trainer = Trainer::new(cfg.clone(), &Device::flex()).unwrap();
+        let mut starts = Starts { pool: trainer.pool(), plans: trainer.plan_mix() };
+        let drawn: Vec<Start> = (0..400).map(|e| trainer.episode_start(0, e, &mut starts)).collect();
+        let bends = drawn.iter().filter(|s| s.family == PlanFamily::Bend).count();
+        assert!((240..=360).contains(&bends), "weights 1:3 drew {bends} bends of 400");
+        // Each bend has its own shape; the heuristic's draw is the layout's variant.
+        let mut draws: Vec<u64> = drawn.iter().filter(|s| s.family == PlanFamily::Bend).map(|s| s.draw).collect();
+        draws.dedup();
+        assert!(draws.len() > 200);
+        assert!(drawn.iter().filter(|s| s.family.is_heuristic()).all(|s| s.draw == s.seed % 4));
+        // The mix leaves the layouts a run draws as they were without it.
+        let plain = Trainer::new(good.clone(), &Device::flex()).unwrap();
+        let mut plain_starts = Starts { pool: plain.pool(), plans: plain.plan_mix() };
+        assert!(plain_starts.plans.is_none());
+        for (e, st) in drawn.iter().enumerate().take(20) {
+            assert_eq!(plain.episode_start(0, e, &mut plain_starts).seed, st.seed);
+        }
+        let bad = PlanMixConfig { weights: vec![1.0], ..mixed.clone() };
+        assert!(TrainConfig { plan: bad, ..good.clone() }.validate().unwrap_err().contains("plan.weights"));
+        let bad = PlanMixConfig { weights: vec![0.0, f32::NAN], ..mixed.clone() };
+        assert!(TrainConfig { plan: bad, ..good.clone() }.validate().unwrap_err().contains("plan.weights"));
+        let obstacles = TrainConfig { task: "box-pusher-obstacles".into(), plan: mixed, ..good };
+        assert!(obstacles.validate().unwrap_err().contains("no `bend` plans"), "{:?}", obstacles.validate());
+        // Configs name the families as people write them.
+        let parsed: PlanMixConfig = serde_json::from_str(r#"{"generators": ["heuristic", "line", "bend"]}"#).unwrap();
+        assert_eq!(parsed.generators, vec![PlanFamily::Heuristic, PlanFamily::Line, PlanFamily::Bend]);
     }
 }

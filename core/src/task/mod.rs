@@ -6,7 +6,7 @@ use serde::Serialize;
 use crate::controller::{BoxPusherOracle, Controller, CouchOracle};
 use crate::env::couch::{self, CouchConfig, CouchMoving};
 use crate::env::{BoxPusher, BoxPusherConfig, Dynamics, Env, EnvError, EnvSpec, Intervention, StepResult, TimeLimit};
-use crate::plan::{self, PlanConfig, PlanError, StateLayout, box_pusher::AxisOrder};
+use crate::plan::{self, PlanConfig, PlanError, PlanFamily, StateLayout, box_pusher::AxisOrder};
 use crate::reward::RewardConfig;
 
 pub mod stack;
@@ -48,6 +48,14 @@ pub trait TaskEnv: Env {
     fn goal(&self) -> Vec<f32>;
     /// The heuristic plan from the current state (raw, before resampling); `variant` picks among the planner's variants.
     fn plan(&self, variant: usize) -> Result<Vec<Vec<f32>>, PlanError>;
+    /// A plan of `family` from the current state (raw): `draw` picks the heuristic's variant, or
+    /// seeds a generated shape. Tasks without generators have the heuristic alone.
+    fn plan_drawn(&self, family: PlanFamily, draw: u64) -> Result<Vec<Vec<f32>>, PlanError> {
+        match family {
+            PlanFamily::Heuristic => self.plan(draw as usize),
+            _ => Err(PlanError::Family { task: self.info().id.clone(), family, known: "heuristic".into() }),
+        }
+    }
     /// A plan dreamed from a person's sketch of agent positions.
     fn plan_from_sketch(&self, sketch: &[[f32; 2]]) -> Result<Vec<Vec<f32>>, PlanError>;
     /// The scene as plain data (bodies, goal, obstacles) for the CLI and the UI.
@@ -86,9 +94,10 @@ pub trait TaskEnv: Env {
     fn knocks_done(&self) -> usize {
         0
     }
-    /// Schedules `k` scripted interventions per episode from the next reset on; returns whether
-    /// the task has any (Block Stacking knocks placed blocks off).
-    fn set_interventions(&mut self, _k: usize) -> bool {
+    /// Schedules `k` scripted interventions per episode from the next reset on, each moving its
+    /// object as `to` says; returns whether the task has any (Block Stacking knocks placed blocks
+    /// off).
+    fn set_interventions(&mut self, _k: usize, _to: KnockTo) -> bool {
         false
     }
     /// Switches the physics' dynamics from the next reset on; tasks with one kind refuse others.
@@ -97,6 +106,48 @@ pub trait TaskEnv: Env {
     }
     /// The concrete task, for controllers written for it (oracles).
     fn as_any(&self) -> &dyn std::any::Any;
+}
+
+/// Where a scripted intervention puts the object it knocks off.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum KnockTo {
+    /// Back into the spawn area, as the reference's interventions do: the old plan still leads
+    /// from about there, so re-planning buys little.
+    #[default]
+    Spawn,
+    /// Anywhere on the table off the build (behind it included), clear of the other blocks: the
+    /// old plan leads to the wrong place, so only a new plan recovers (the paper's Fig. 5, left).
+    Random,
+}
+
+impl KnockTo {
+    /// Both kinds, for help texts and the intervention table.
+    pub const ALL: [KnockTo; 2] = [KnockTo::Spawn, KnockTo::Random];
+
+    /// The name the CLI uses.
+    pub fn name(self) -> &'static str {
+        match self {
+            KnockTo::Spawn => "spawn",
+            KnockTo::Random => "random",
+        }
+    }
+}
+
+impl std::str::FromStr for KnockTo {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| format!("unknown knock target `{s}`; known: spawn, random"))
+    }
+}
+
+impl std::fmt::Display for KnockTo {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
 }
 
 /// Why a task could not be built.
@@ -297,6 +348,17 @@ impl TaskEnv for BoxPusherTask {
         let order =
             if self.env().config().obstacles { AxisOrder::avoiding(&layout) } else { AxisOrder::variant(variant) };
         plan::box_pusher::heuristic(&layout, order)
+    }
+    fn plan_drawn(&self, family: PlanFamily, draw: u64) -> Result<Vec<Vec<f32>>, PlanError> {
+        let cfg = self.env().config();
+        if family.is_heuristic() {
+            return self.plan(draw as usize);
+        }
+        if cfg.obstacles {
+            // Generated shapes ignore obstacles, which the obstacle test's plans must avoid.
+            return Err(PlanError::Family { task: self.info.id.clone(), family, known: "heuristic".into() });
+        }
+        plan::box_pusher::generated(&self.env().layout(), family, draw, cfg.world_half - cfg.half_size)
     }
     fn plan_from_sketch(&self, sketch: &[[f32; 2]]) -> Result<Vec<Vec<f32>>, PlanError> {
         plan::box_pusher::from_sketch(

@@ -4,7 +4,7 @@
 
 use rand::RngExt;
 
-use super::{TaskEnv, TaskInfo};
+use super::{KnockTo, TaskEnv, TaskInfo};
 use crate::controller::{Controller, StackOracle};
 use crate::env::stack::{Stack, StackConfig, StackLayout, dist3};
 use crate::env::{Env, EnvError, EnvSpec, Intervention, StepResult, TimeLimit};
@@ -108,6 +108,14 @@ fn farthest_spawn_corner(origin: [f32; 2], spawn_y: [f32; 2]) -> [f32; 2] {
     [x, y]
 }
 
+/// Half-width of the square around the build's base that a random knock lands in: the spawn
+/// side, both flanks and behind the build, all within the hand's reach.
+const KNOCK_RANGE: f32 = 0.2;
+
+/// Centre distance a randomly knocked block keeps from every other block and every goal: a
+/// block's width (4 cm) of free table on each side, so that the open fingers fit around it.
+const KNOCK_CLEARANCE: f32 = 0.08;
+
 fn dist2(a: [f32; 2], b: [f32; 2]) -> f32 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
 }
@@ -148,6 +156,7 @@ pub struct StackTask {
     knocks: Vec<usize>,
     knocks_wanted: usize,
     knocks_done: usize,
+    knock_to: KnockTo,
     rng: crate::Rng,
 }
 
@@ -227,6 +236,7 @@ impl StackTask {
             knocks: Vec::new(),
             knocks_wanted: 0,
             knocks_done: 0,
+            knock_to: KnockTo::Spawn,
             rng: crate::rng(0),
         }
     }
@@ -329,6 +339,31 @@ impl StackTask {
                 StackLayout { hand: HOME, goals, spawns, prebuilt: 0, plinth: 0.0 }
             }
         }
+    }
+
+    /// A spot on the table for knocked block `c`: within [`KNOCK_RANGE`] of the build's base and
+    /// [`KNOCK_CLEARANCE`] clear of every other block and every goal; `None` if no draw of
+    /// [`SPAWN_TRIES`] finds one (then the knock goes to the spawn area).
+    fn random_knock_spot(&mut self, c: usize) -> Option<[f32; 2]> {
+        let e = self.env.inner();
+        let layout = e.layout();
+        let base = [layout.goals[0][0], layout.goals[0][1]];
+        let mut taken: Vec<[f32; 2]> = layout.goals.iter().map(|g| [g[0], g[1]]).collect();
+        taken.extend((0..e.blocks()).filter(|&i| i != c).map(|i| {
+            let b = e.block(i);
+            [b[0], b[1]]
+        }));
+        let (low, high) = (e.config().hand_low, e.config().hand_high);
+        let rng = &mut self.rng;
+        (0..SPAWN_TRIES)
+            .map(|_| {
+                let p = [
+                    base[0] + rng.random_range(-KNOCK_RANGE..KNOCK_RANGE),
+                    base[1] + rng.random_range(-KNOCK_RANGE..KNOCK_RANGE),
+                ];
+                [p[0].clamp(low[0], high[0]), p[1].clamp(low[1], high[1])]
+            })
+            .find(|&p| taken.iter().all(|&t| dist2(p, t) >= KNOCK_CLEARANCE))
     }
 
     fn tolerance(&self) -> f32 {
@@ -435,7 +470,18 @@ impl TaskEnv for StackTask {
             return Err(EnvError::UnknownBody { name: iv.body().into(), known: known.join(", ") });
         };
         match iv {
-            Intervention::Place { xy, .. } => e.place_block(i, [xy[0], xy[1], 0.02]),
+            Intervention::Place { xy, .. } => {
+                // A block dropped into another would be pushed out by the solver at any speed.
+                let h = e.config().half;
+                let clash = (0..e.blocks()).filter(|&j| j != i).find(|&j| {
+                    let b = e.block(j);
+                    (b[2] - h).abs() < 2.0 * h && dist2([b[0], b[1]], *xy) < 2.0 * h * std::f32::consts::SQRT_2
+                });
+                if let Some(j) = clash {
+                    return Err(EnvError::Occupied { body: iv.body().into(), other: format!("block{j}") });
+                }
+                e.place_block(i, [xy[0], xy[1], h]);
+            }
             Intervention::Impulse { impulse, .. } => e.push_block(i, [impulse[0], impulse[1], 0.0]),
         }
         Ok(())
@@ -450,15 +496,17 @@ impl TaskEnv for StackTask {
             return false;
         }
         if self.knocks.first() == Some(&c) && e.at_goal(c) {
-            // The reference's intervention: the block just placed goes back to the spawn area.
             self.knocks.remove(0);
             self.knocks_done += 1;
-            let at = [
-                -0.02 + 0.04 * self.rng.random_range(0.0..1.0f32),
-                -0.11 + 0.04 * self.rng.random_range(0.0..1.0f32),
-                0.02,
-            ];
-            e.place_block(c, at);
+            let at = match self.knock_to {
+                KnockTo::Random => self.random_knock_spot(c),
+                KnockTo::Spawn => None,
+            };
+            // The reference's intervention: the block just placed goes back to the spawn area.
+            let at = at.unwrap_or_else(|| {
+                [-0.02 + 0.04 * self.rng.random_range(0.0..1.0f32), -0.11 + 0.04 * self.rng.random_range(0.0..1.0f32)]
+            });
+            self.env.inner_mut().place_block(c, [at[0], at[1], 0.02]);
             return false;
         }
         e.advance()
@@ -469,11 +517,12 @@ impl TaskEnv for StackTask {
     fn knocks_done(&self) -> usize {
         self.knocks_done
     }
-    /// Knocks `k` placed blocks back to the spawn area per episode, each right after it is placed
+    /// Knocks `k` placed blocks off per episode, to the spawn area or anywhere clear ([`KnockTo`]), each right after it is placed
     /// (the reference's interventions; which blocks is drawn from the episode seed, among all but
     /// the last block), and lengthens the episode by [`STEPS_PER_BLOCK`] per knock. Call it after
     /// `set_max_steps`.
-    fn set_interventions(&mut self, k: usize) -> bool {
+    fn set_interventions(&mut self, k: usize, to: KnockTo) -> bool {
+        self.knock_to = to;
         // Each knock adds a pick-and-place to the build, and the episode a block's worth of steps,
         // so that the experiment measures recovery rather than the time budget.
         self.knocks_wanted = k;
@@ -694,6 +743,41 @@ mod tests {
         assert!(replanned.plans >= 3, "a new plan after each knock: {replanned:?}");
         let opts = EpisodeOptions { interventions: 1, ..Default::default() };
         assert!(evaluate("box-pusher", &traj, 1, 0, &opts, &|env| env.task().oracle()).is_err());
+    }
+
+    #[test]
+    fn random_knocks_land_clear_of_the_build_and_replanning_recovers() {
+        let mut t = StackTask::new(Build::Tower(3));
+        t.reset(5);
+        let goals = t.env().layout().goals.clone();
+        let spots: Vec<[f32; 2]> = (0..200).map(|_| t.random_knock_spot(1).expect("room on the table")).collect();
+        for p in &spots {
+            for i in [0, 2] {
+                let b = t.env().block(i);
+                assert!(dist2(*p, [b[0], b[1]]) >= KNOCK_CLEARANCE, "{p:?} lands on block {i}");
+            }
+            assert!(goals.iter().all(|g| dist2(*p, [g[0], g[1]]) >= KNOCK_CLEARANCE), "{p:?} lands on the build");
+            assert!(dist2(*p, [goals[0][0], goals[0][1]]) <= KNOCK_RANGE * 2f32.sqrt() + 1e-6);
+        }
+        // Behind the build too, not only in the spawn area in front of it.
+        assert!(spots.iter().any(|p| p[1] > goals[0][1] + KNOCK_CLEARANCE), "no spot behind the build");
+        assert!(
+            spots.iter().filter(|p| !(-0.02..=0.02).contains(&p[0]) || !(-0.11..=-0.07).contains(&p[1])).count() > 150
+        );
+
+        use crate::rollout::run_episode;
+        let traj = TrajConfig { early_success: true, ..Default::default() };
+        let mut env = TrajectoryEnv::new(task::make("stack-tower-3").unwrap(), traj);
+        let opts = EpisodeOptions {
+            interventions: 2,
+            knock_to: KnockTo::Random,
+            replan: true,
+            max_plans: 8,
+            max_steps: Some(900),
+            ..Default::default()
+        };
+        let report = run_episode(&mut env, &mut StackOracle, 4, &opts).unwrap();
+        assert!(report.success && report.plans >= 3, "{report:?}");
     }
 
     #[test]
