@@ -19,6 +19,7 @@ pub mod reward;
 pub mod rollout;
 pub mod task;
 pub mod traj_env;
+pub mod vec_env;
 
 /// Seeded, portable random numbers (identical on native and wasm).
 pub type Rng = rand_chacha::ChaCha8Rng;

@@ -14,6 +14,8 @@ pub struct PolicyController {
     cfg: ModelConfig,
     device: Device,
     cache: Option<(u64, PolicyCache)>,
+    /// The prefix cache of [`Self::act_on`], keyed by the tokens themselves.
+    raw_cache: Option<(Vec<Vec<f32>>, PolicyCache)>,
     record_attention: bool,
     attention: Option<Attention>,
 }
@@ -21,7 +23,33 @@ pub struct PolicyController {
 impl PolicyController {
     /// Wraps inference weights (use `net.valid()` for a training network).
     pub fn new(net: ActorCritic, cfg: ModelConfig, device: &Device) -> Self {
-        Self { net, cfg, device: device.clone(), cache: None, record_attention: false, attention: None }
+        Self {
+            net,
+            cfg,
+            device: device.clone(),
+            cache: None,
+            raw_cache: None,
+            record_attention: false,
+            attention: None,
+        }
+    }
+
+    /// The deterministic action for inputs given as plain arrays rather than an env (the Python
+    /// bindings): the valid plan `tokens`, `[k, frame_dim]` `frames` with their `frame_mask`, and
+    /// the GC/SGC input `flat` (empty for models that read plans).
+    pub fn act_on(&mut self, tokens: &[Vec<f32>], frames: Vec<f32>, frame_mask: Vec<bool>, flat: Vec<f32>) -> Vec<f32> {
+        if self.raw_cache.as_ref().is_none_or(|(t, _)| t != tokens) {
+            let cache = self.net.prefill(&PlanBatch::new(&[tokens], 0, &self.device));
+            self.raw_cache = Some((tokens.to_vec(), cache));
+        }
+        let (_, cache) = self.raw_cache.as_ref().expect("cache was just built");
+        let inp = crate::ppo::Inputs { frames, mask: frame_mask, flat };
+        self.net
+            .forward(cache, &step_input(&self.cfg, inp, vec![0], &self.device), false)
+            .mean
+            .into_data()
+            .iter::<f32>()
+            .collect()
     }
 
     /// Records the actor's attention at every step (GPT2 only), for [`Controller::attention`].
