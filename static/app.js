@@ -813,6 +813,7 @@ window.tr2 = {
       box: cur?.scene.box, agent: cur?.scene.agent, goal: cur?.scene.goal, error: $("error").textContent,
       task: $("task").value, blocks: cur?.scene.blocks, current: cur?.scene.current, hand: cur?.scene.hand,
       goals: st.staticScene?.goals, layout: st.layout, executable: cur?.scene.kind === "stack" ? executable().length : 0,
+      sketch: sketchPoints(),
     };
   },
   // Canvas pixels of a world point in the 3-D view (Block Stacking).

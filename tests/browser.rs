@@ -9,7 +9,7 @@ use std::process::Command;
 use tr2_core::burn::tensor::Device;
 use tr2_core::controller::{Controller, PolicyController};
 use tr2_core::model::checkpoint::Checkpoint;
-use tr2_core::rollout::{EpisodeOptions, EpisodeReport, evaluate, run_episode};
+use tr2_core::rollout::{EpisodeDigest, EpisodeOptions, EpisodeReport, evaluate, run_episode};
 use tr2_core::task;
 use tr2_core::traj_env::{TrajConfig, TrajectoryEnv};
 use tr2_server::http::{AppState, app};
@@ -35,6 +35,66 @@ fn policy_episodes() -> Vec<EpisodeReport> {
         Box::new(PolicyController::new(ck.net.clone(), m.clone(), &device))
     };
     evaluate("box-pusher", &TrajConfig::for_policy(&m), 128, 0, &EpisodeOptions::default(), &make).unwrap().1
+}
+
+/// A sketch as a person draws it on Box Pusher seed `seed`: a straight stroke to the box, then a
+/// curve to the goal (the agent's path, 1 cm apart, kept the box's attach offset short of the goal
+/// so that the carried box ends on it); `None` where the layout leaves no room for a curve.
+fn diagonal_then_curve(seed: u64) -> Option<Vec<[f32; 2]>> {
+    let mut env = TrajectoryEnv::new(task::make("box-pusher").unwrap(), TrajConfig::default());
+    env.reset(seed).unwrap();
+    let scene = env.task().scene();
+    let xy = |k: &str| [scene[k][0].as_f64().unwrap() as f32, scene[k][1].as_f64().unwrap() as f32];
+    let (a, b, g) = (xy("agent"), xy("box"), xy("goal"));
+    let sub = |p: [f32; 2], q: [f32; 2]| [p[0] - q[0], p[1] - q[1]];
+    let len = |v: [f32; 2]| v[0].hypot(v[1]);
+    if len(sub(b, a)) < 0.3 || len(sub(g, b)) < 0.5 {
+        return None;
+    }
+    let u = sub(b, a).map(|v| v / len(sub(b, a)));
+    let attach = [b[0] - 0.13 * u[0], b[1] - 0.13 * u[1]];
+    let end = [g[0] - 0.13 * u[0], g[1] - 0.13 * u[1]];
+    // Bow the carry toward the world's centre by a quarter of its length.
+    let d = sub(end, attach);
+    let mut n = [-d[1] / len(d), d[0] / len(d)];
+    let mid = [(attach[0] + end[0]) / 2.0, (attach[1] + end[1]) / 2.0];
+    if n[0] * mid[0] + n[1] * mid[1] > 0.0 {
+        n = [-n[0], -n[1]];
+    }
+    let c = [mid[0] + n[0] * 0.25 * len(d), mid[1] + n[1] * 0.25 * len(d)];
+    let mut path = Vec::new();
+    let steps = (len(sub(attach, a)) / 0.01).ceil() as usize;
+    path.extend((0..=steps).map(|i| {
+        let t = i as f32 / steps as f32;
+        [a[0] + (attach[0] - a[0]) * t, a[1] + (attach[1] - a[1]) * t]
+    }));
+    let steps = (1.2 * len(d) / 0.01).ceil() as usize;
+    path.extend((1..=steps).map(|i| {
+        let t = i as f32 / steps as f32;
+        let (p, q, r) = ((1.0 - t) * (1.0 - t), 2.0 * (1.0 - t) * t, t * t);
+        [p * attach[0] + q * c[0] + r * end[0], p * attach[1] + q * c[1] + r * end[1]]
+    }));
+    path.iter().all(|p| p[0].abs() < 0.9 && p[1].abs() < 0.9).then_some(path)
+}
+
+/// The shipped policy's native episode on `seed` following `sketch`: success and digest.
+fn sketch_episode(seed: u64, sketch: &[[f32; 2]]) -> (bool, String) {
+    let device = Device::flex();
+    let ck = Checkpoint::load(&root().join("static/models").join(POLICY), &device).unwrap();
+    let m = ck.header.model.clone();
+    let mut env = TrajectoryEnv::new(task::make("box-pusher").unwrap(), TrajConfig::for_policy(&m));
+    let mut obs = env.reset_with_sketch(seed, sketch).unwrap();
+    let mut policy = PolicyController::new(ck.net.clone(), m, &device);
+    let mut digest = EpisodeDigest::new(&obs.obs);
+    loop {
+        let a = policy.act(&env, &obs);
+        let (next, r) = env.step(&a).unwrap();
+        digest.step(&a, &next.obs, r.reward);
+        obs = next;
+        if r.terminated || r.truncated {
+            return (r.info.success, digest.hex());
+        }
+    }
 }
 
 /// The browser tests run one at a time: two Chromiums on two cores would skew the timings.
@@ -116,6 +176,10 @@ fn the_workbench_works_in_headless_chromium() {
     let episodes = policy_episodes();
     let solved = episodes.iter().find(|r| r.success).expect("the shipped checkpoint solves no seed in 0..128");
     let long = episodes.iter().find(|r| !r.success).expect("a full-length episode for timing");
+    let (sketch_seed, sketch) = (0..128)
+        .filter_map(|seed| diagonal_then_curve(seed).map(|p| (seed, p)))
+        .find(|(seed, p)| sketch_episode(*seed, p).0)
+        .expect("the shipped policy follows no diagonal-then-curved sketch on seeds 0..128");
 
     let result = run_script(
         "workbench.mjs",
@@ -130,6 +194,8 @@ fn the_workbench_works_in_headless_chromium() {
             ("POLICY_SEED", solved.seed.to_string()),
             ("POLICY_DIGEST", solved.digest.clone()),
             ("BENCH_SEED", long.seed.to_string()),
+            ("SKETCH_SEED", sketch_seed.to_string()),
+            ("SKETCH_PATH", serde_json::to_string(&sketch).unwrap()),
         ],
     );
     // The benchmark part: printed for the record, never asserted.
@@ -139,4 +205,13 @@ fn the_workbench_works_in_headless_chromium() {
     assert_eq!(result["policy_success"], true);
     eprintln!("policy episode: native {} steps, browser {} steps", solved.steps, result["policy_steps"]);
     assert!(result["chart_points"].as_u64() >= Some(2));
+    // The sketch the page recorded from the mouse, replayed natively, succeeds as it did there.
+    let recorded: Vec<[f32; 2]> = serde_json::from_value(result["sketch_recorded"].clone()).unwrap();
+    assert!(recorded.len() >= 10, "the stroke was recorded: {recorded:?}");
+    let (native_success, native_digest) = sketch_episode(sketch_seed, &recorded);
+    assert!(native_success && result["sketch_policy_success"] == true);
+    eprintln!(
+        "sketch episode (seed {sketch_seed}): digests {} (native {native_digest})",
+        if result["sketch_policy_digest"] == native_digest.as_str() { "equal" } else { "differ in the last bits" }
+    );
 }

@@ -118,6 +118,33 @@ await page.click("#play");
 await waitFor((n) => window.tr2.state().step === n, s.step);
 result.replayed_frames = loaded.frames;
 
+// 5b. A sketch a person would draw, diagonal to the box and then a curve to the goal, drawn with
+// synthetic mouse events and played by the shipped policy; tests/browser.rs chose a seed where the
+// native rollout of the same sketch succeeds, and replays the sketch the page recorded.
+await page.goto(`${env.TR2_URL}/?task=box-pusher&seed=${env.SKETCH_SEED}&controller=${encodeURIComponent(env.POLICY)}`);
+await waitFor(() => window.tr2 && window.tr2.state().ready && window.tr2.state().frames === 1);
+await page.uncheck("#auto-replan");
+await page.click("#sketch-toggle");
+const path = JSON.parse(env.SKETCH_PATH);
+const [px0, py0] = await worldPoint(path[0][0], path[0][1]);
+await page.mouse.move(px0, py0);
+await page.mouse.down();
+for (const [wx, wy] of path.slice(1)) {
+  const [px, py] = await worldPoint(wx, wy);
+  await page.mouse.move(px, py);
+}
+await page.mouse.up();
+await waitFor(() => window.tr2.state().planSource === "sketch");
+await page.click("#sketch-toggle");
+await page.selectOption("#speed", "8");
+s = await playToEnd();
+result.sketch_policy_success = s.success;
+result.sketch_policy_steps = s.step;
+result.sketch_policy_digest = s.digest;
+result.sketch_recorded = s.sketch;
+await page.screenshot({ path: `${env.SHOTS}/06b-sketch-policy.png` });
+assert.ok(s.success, `the policy follows the diagonal-then-curved sketch on seed ${env.SKETCH_SEED}, as natively`);
+
 // 6. Benchmark (printed, not asserted): a full-length policy episode at 1× for step and frame times.
 await page.goto(`${env.TR2_URL}/?task=box-pusher&seed=${env.BENCH_SEED}&controller=${encodeURIComponent(env.POLICY)}`);
 await waitFor(() => window.tr2 && window.tr2.state().ready && window.tr2.state().frames === 1);

@@ -154,39 +154,13 @@ pub fn from_sketch(layout: &BoxPusherLayout, sketch: &[[f32; 2]], world_half: f3
     let mut path = Vec::with_capacity(sketch.len() + 1);
     path.push(layout.agent);
     path.extend_from_slice(sketch);
-    for p in arc_length_points(&path, DREAM_STEP) {
+    for p in super::arc_length_points(&path, DREAM_STEP) {
         d.shift([p[0] - d.agent[0], p[1] - d.agent[1]]);
         if d.states.len() > MAX_PLAN_POINTS {
             return Err(PlanError::TooLong { len: d.states.len() });
         }
     }
     Ok(d.states)
-}
-
-/// Points along the polyline `path` every `spacing` of arc length, its start left out and its
-/// end kept; repeated points add nothing.
-fn arc_length_points(path: &[[f32; 2]], spacing: f32) -> Vec<[f32; 2]> {
-    let mut out = Vec::new();
-    // Arc length already walked past the last emitted point.
-    let mut carried = 0.0f32;
-    for w in path.windows(2) {
-        let len = dist(w[0], w[1]);
-        if len < 1e-6 {
-            continue;
-        }
-        let mut s = spacing - carried;
-        while s <= len + 1e-6 {
-            let t = (s / len).min(1.0);
-            out.push([w[0][0] + (w[1][0] - w[0][0]) * t, w[0][1] + (w[1][1] - w[0][1]) * t]);
-            s += spacing;
-        }
-        carried = len - (s - spacing);
-    }
-    let end = *path.last().expect("a path holds its start");
-    if out.last().is_none_or(|p| dist(*p, end) > 1e-4) && dist(path[0], end) > 1e-6 {
-        out.push(end);
-    }
-    out
 }
 
 /// Box centres of a generated carry stay this far inside the plan's world, so that the agent

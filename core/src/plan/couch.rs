@@ -53,7 +53,8 @@ pub fn heuristic(maze: &Maze, at: [f32; 2]) -> Result<Vec<Vec<f32>>, PlanError> 
     Ok(out)
 }
 
-/// A person's sketch (world units) walked in one-cell steps; every point must lie in a free cell.
+/// A person's sketch (world units) walked in one-cell steps of arc length, so that the stroke's
+/// speed does not change the plan; every sketched point must lie in a free cell.
 pub fn from_sketch(maze: &Maze, sketch: &[[f32; 2]]) -> Result<Vec<Vec<f32>>, PlanError> {
     let l = layout();
     validate_points(sketch, 2, &l.low, &l.high)?;
@@ -64,8 +65,11 @@ pub fn from_sketch(maze: &Maze, sketch: &[[f32; 2]]) -> Result<Vec<Vec<f32>>, Pl
         }
     }
     let mut out = vec![sketch[0].to_vec()];
-    for w in sketch.windows(2) {
-        walk(w[0], w[1], &mut out)?;
+    for p in super::arc_length_points(sketch, UNIT) {
+        if out.len() >= super::MAX_PLAN_POINTS {
+            return Err(PlanError::TooLong { len: out.len() + 1 });
+        }
+        out.push(p.to_vec());
     }
     Ok(out)
 }
@@ -112,6 +116,27 @@ mod tests {
         assert_eq!(err, PlanError::InWall { index: 1 });
         assert!(err.to_string().contains("wall"));
         assert!(from_sketch(&m, &[mid, [mid[0] + 0.01, mid[1]]]).is_ok());
+        // A slow stroke (a point every third of a cell) along the maze's first corridor dreams the
+        // plan of the fast one (its two ends).
+        let path = heuristic(&m, cell_to_world(m.start())).unwrap();
+        // (The plan's first point repeats: it joins the path where it starts.)
+        let p = |i: usize| [path[i + 1][0], path[i + 1][1]];
+        let dir = |i: usize| [p(i + 1)[0] - p(i)[0], p(i + 1)[1] - p(i)[1]];
+        let k = (1..path.len() - 2)
+            .take_while(|&i| (dir(i)[0] - dir(0)[0]).abs() + (dir(i)[1] - dir(0)[1]).abs() < 1e-6)
+            .count()
+            .min(8);
+        assert!(k >= 3, "the first corridor is {k} cells");
+        let slow: Vec<[f32; 2]> = (0..=3 * k)
+            .map(|j| {
+                let t = j as f32 / (3 * k) as f32;
+                [p(0)[0] + (p(k)[0] - p(0)[0]) * t, p(0)[1] + (p(k)[1] - p(0)[1]) * t]
+            })
+            .collect();
+        let (a, b) = (from_sketch(&m, &[p(0), p(k)]).unwrap(), from_sketch(&m, &slow).unwrap());
+        assert_eq!(a.len(), k + 1);
+        assert_eq!(a.len(), b.len());
+        assert!(a.iter().zip(&b).all(|(p, q)| (p[0] - q[0]).abs() + (p[1] - q[1]).abs() < 1e-5), "{a:?} vs {b:?}");
         assert_eq!(from_sketch(&m, &[]).unwrap_err(), PlanError::Empty);
         assert!(matches!(from_sketch(&m, &[[f32::NAN, 0.0]]), Err(PlanError::NonFinite { .. })));
     }

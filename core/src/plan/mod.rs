@@ -155,6 +155,37 @@ impl std::fmt::Display for PlanFamily {
     }
 }
 
+/// Points along the polyline `path` every `spacing` of arc length, its start left out and its
+/// end kept; repeated points add nothing. Sketches are walked through these, so that a fast stroke
+/// (few mouse events) and a slow one (many) along the same path dream the same plan.
+pub fn arc_length_points(path: &[[f32; 2]], spacing: f32) -> Vec<[f32; 2]> {
+    let mut out = Vec::new();
+    // Arc length already walked past the last emitted point.
+    let mut carried = 0.0f32;
+    for w in path.windows(2) {
+        let len = dist2(w[0], w[1]);
+        if len < 1e-6 {
+            continue;
+        }
+        let mut s = spacing - carried;
+        while s <= len + 1e-6 {
+            let t = (s / len).min(1.0);
+            out.push([w[0][0] + (w[1][0] - w[0][0]) * t, w[0][1] + (w[1][1] - w[0][1]) * t]);
+            s += spacing;
+        }
+        carried = len - (s - spacing);
+    }
+    let end = *path.last().expect("a path holds its start");
+    if out.last().is_none_or(|p| dist2(*p, end) > 1e-4) && dist2(path[0], end) > 1e-6 {
+        out.push(end);
+    }
+    out
+}
+
+fn dist2(a: [f32; 2], b: [f32; 2]) -> f32 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
 /// Checks a list of points against a layout: non-empty, right dimension, finite, inside the world, bounded count.
 pub fn validate<P: AsRef<[f32]>>(points: &[P], layout: &StateLayout) -> Result<(), PlanError> {
     validate_points(points, layout.dim(), &layout.low, &layout.high)
