@@ -298,3 +298,99 @@ fn the_intervention_table_has_a_row_per_knock_count() {
     let err = tr2(&["eval", "--task", "box-pusher", "--episodes", "1", "--intervention-table"]).unwrap_err();
     assert!(err.to_string().contains("no scripted interventions"), "{err}");
 }
+
+/// The child half of [`a_run_killed_at_any_moment_resumes_to_the_same_weights`]: with
+/// `TR2_CHILD_ARGS` set, this test binary runs `tr2` with those arguments and nothing else.
+#[test]
+fn child_train() {
+    if let Ok(args) = std::env::var("TR2_CHILD_ARGS") {
+        let args: Vec<String> = serde_json::from_str(&args).unwrap();
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        tr2(&args).unwrap();
+    }
+}
+
+/// Kill -9 a training process again and again, at moments that fall inside and outside its saves,
+/// resuming it each time: it ends on the weights of a run that was never killed.
+#[test]
+fn a_run_killed_at_any_moment_resumes_to_the_same_weights() {
+    let dir = std::env::temp_dir().join(format!("tr2-kill-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    let config = concat!(env!("CARGO_MANIFEST_DIR"), "/../server/configs/box-pusher-gc.toml");
+    let small = ["--set", "ppo.n_envs=2", "--set", "ppo.steps_per_epoch=400", "--set", "ppo.minibatch=200"];
+    let epochs = 12;
+    let run = |dir: &std::path::Path, resume: bool| -> Vec<String> {
+        let mut a: Vec<String> =
+            vec!["train".into(), "--run-dir".into(), dir.to_str().unwrap().into(), "--no-progress".into()];
+        if resume {
+            a.push("--resume".into());
+        } else {
+            a.extend(["--config".into(), config.into()]);
+            a.extend(small.iter().map(|s| s.to_string()));
+            a.extend(["--set".into(), format!("ppo.epochs={epochs}")]);
+        }
+        a
+    };
+    let never = dir.join("never");
+    let args = run(&never, false);
+    tr2(&args.iter().map(String::as_str).collect::<Vec<_>>()).unwrap();
+
+    let killed = dir.join("killed");
+    let exe = std::env::current_exe().unwrap();
+    let mut kills = 0;
+    // Delays spread over an epoch's length so that some land inside a save and some outside.
+    for delay_ms in (0..40).map(|i| 30 + (i * 37) % 400) {
+        let committed = tr2_server::train::committed_epochs(&killed).unwrap_or(0);
+        if committed >= epochs {
+            break;
+        }
+        let args = run(&killed, killed.join("progress.json").exists());
+        let mut child = std::process::Command::new(&exe)
+            .args(["--exact", "child_train", "--nocapture", "--test-threads", "1"])
+            .env("TR2_CHILD_ARGS", serde_json::to_string(&args).unwrap())
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(delay_ms));
+        if child.try_wait().unwrap().is_none() {
+            child.kill().unwrap();
+            kills += 1;
+        }
+        child.wait().unwrap();
+    }
+    assert!(kills >= 5, "only {kills} kills landed");
+    if tr2_server::train::committed_epochs(&killed).unwrap_or(0) < epochs {
+        let args = run(&killed, true);
+        tr2(&args.iter().map(String::as_str).collect::<Vec<_>>()).unwrap();
+    }
+    // The same weights: every float of the network shapes an episode's digest. (The files' bytes
+    // differ between any two runs, killed or not: the header holds wall times and burn's record
+    // orders its tensors by a hash map. The optimiser state needs no check of its own: had a
+    // resume restored it wrong, the later epochs would have moved the weights elsewhere.)
+    let digests = |d: &std::path::Path| -> Vec<Value> {
+        let ck = d.join("latest.safetensors");
+        (0..3)
+            .map(|seed| {
+                let seed = seed.to_string();
+                json(&[
+                    "rollout",
+                    "--task",
+                    "box-pusher",
+                    "--checkpoint",
+                    ck.to_str().unwrap(),
+                    "--seed",
+                    &seed,
+                    "--json",
+                ])["report"]["digest"]
+                    .clone()
+            })
+            .collect()
+    };
+    let never_digests = digests(&never);
+    assert!(never_digests.iter().all(Value::is_string), "{never_digests:?}");
+    assert_eq!(never_digests, digests(&killed), "the weights differ after {kills} kills");
+    let lines = |d: &std::path::Path| std::fs::read_to_string(d.join("metrics.csv")).unwrap().lines().count();
+    assert_eq!(lines(&killed), epochs + 1, "one metrics row per epoch, none repeated");
+    std::fs::remove_dir_all(&dir).ok();
+}
