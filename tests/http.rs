@@ -402,6 +402,19 @@ fn bad_jobs_and_cross_origin_sockets_are_refused() {
         Err(tungstenite::Error::Http(res)) => assert_eq!(res.status().as_u16(), 403),
         other => panic!("a cross-origin websocket must get 403, got {:?}", other.map(|_| ())),
     }
+    // Subscriptions per connection are capped; the cap is named, and the socket stays usable.
+    let mut socket = ws(addr, None).unwrap();
+    for i in 0..tr2_server::ws::MAX_SUBSCRIPTIONS {
+        socket.send(tungstenite::Message::text(json!({"subscribe": format!("job-{i}")}).to_string())).unwrap();
+        assert_eq!(next_event(&mut socket)["type"], "subscribed");
+    }
+    socket.send(tungstenite::Message::text(json!({"subscribe": "one-more"}).to_string())).unwrap();
+    let refused = next_event(&mut socket);
+    assert!(refused["type"] == "error" && refused["message"].as_str().unwrap().contains("at most 64"), "{refused}");
+    socket.send(tungstenite::Message::text(json!({"unsubscribe": "job-0"}).to_string())).unwrap();
+    assert_eq!(next_event(&mut socket)["type"], "unsubscribed");
+    socket.send(tungstenite::Message::text(json!({"subscribe": "one-more"}).to_string())).unwrap();
+    assert_eq!(next_event(&mut socket)["type"], "subscribed");
     // A bad message gets an error reply; an oversized one closes the socket.
     let mut socket = ws(addr, None).unwrap();
     socket.send(tungstenite::Message::text("{\"dance\": 1}")).unwrap();
