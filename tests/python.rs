@@ -42,8 +42,10 @@ fn the_python_package_builds_and_its_tests_pass() {
         run(Command::new(&py).args(["-m", "venv"]).arg(&venv), "creating the virtual environment");
     }
     let vpy = bin.join("python");
-    let have =
-        Command::new(&vpy).args(["-c", "import maturin, numpy, gymnasium, pytest"]).status().is_ok_and(|s| s.success());
+    let have = Command::new(&vpy)
+        .args(["-c", "import maturin, numpy, gymnasium, pytest, viser"])
+        .status()
+        .is_ok_and(|s| s.success());
     if !have {
         run(
             Command::new(&vpy).args([

@@ -10,7 +10,9 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use tr2_core::burn::tensor::Device;
 use tr2_core::controller::{Controller, PolicyController};
+use tr2_core::env::Intervention;
 use tr2_core::model::checkpoint::Checkpoint;
+use tr2_core::player::{AutoReplan, Player as CorePlayer};
 use tr2_core::rollout::EpisodeDigest;
 use tr2_core::traj_env::{TrajConfig, TrajectoryEnv};
 use tr2_core::vec_env::{self, ObsBatch};
@@ -300,6 +302,94 @@ impl Policy {
     }
 }
 
+/// One episode driven step by step, as the workbench's player: the task's oracle or a
+/// checkpoint's policy, automatic re-planning, interventions. Frames and scenes come as JSON.
+#[pyclass(module = "tr2._tr2")]
+struct Player {
+    inner: Mutex<CorePlayer>,
+}
+
+impl Player {
+    fn lock(&self) -> PyResult<std::sync::MutexGuard<'_, CorePlayer>> {
+        self.inner.lock().map_err(|_| PyRuntimeError::new_err("the player panicked in an earlier call"))
+    }
+}
+
+fn to_json(v: &impl serde::Serialize) -> PyResult<String> {
+    serde_json::to_string(v).map_err(value_err)
+}
+
+#[pymethods]
+impl Player {
+    /// `task` from `seed` with its heuristic plan, driven by `checkpoint`'s policy (the oracle
+    /// without one); `auto_replan` re-plans when the plan ends unsolved or the plan is stale.
+    #[new]
+    #[pyo3(signature = (task, seed, checkpoint = None, auto_replan = true))]
+    fn new(task: &str, seed: u64, checkpoint: Option<&str>, auto_replan: bool) -> PyResult<Self> {
+        let device = Device::flex();
+        let mut inner = match checkpoint {
+            None => CorePlayer::new(task, seed, TrajConfig::default()).map_err(value_err)?,
+            Some(path) => {
+                let ck = Checkpoint::load(std::path::Path::new(path), &device).map_err(value_err)?;
+                ck.check_task(tr2_core::task::make(task).map_err(value_err)?.as_ref()).map_err(value_err)?;
+                let m = ck.header.model.clone();
+                let mut p = CorePlayer::new(task, seed, TrajConfig::for_policy(&m)).map_err(value_err)?;
+                p.set_controller(Box::new(PolicyController::new(ck.net, m, &device).with_attention()));
+                p
+            }
+        };
+        if auto_replan {
+            inner.set_auto_replan(AutoReplan { on_final: true, ..AutoReplan::default() });
+        }
+        Ok(Self { inner: Mutex::new(inner) })
+    }
+
+    /// The static scene (walls, goals, sizes) as JSON.
+    fn scene(&self) -> PyResult<String> {
+        to_json(&self.lock()?.scene())
+    }
+
+    /// The current frame as JSON.
+    fn frame(&self) -> PyResult<String> {
+        to_json(&self.lock()?.frame())
+    }
+
+    /// Runs up to `n` steps (the GIL released) and returns their frames as a JSON list.
+    fn step(&self, py: Python<'_>, n: usize) -> PyResult<String> {
+        let mut g = self.lock()?;
+        let player: &mut CorePlayer = &mut g;
+        let frames = py.detach(|| player.step(n)).map_err(value_err)?;
+        to_json(&frames)
+    }
+
+    /// Restarts the episode with the heuristic plan.
+    fn restart(&self) -> PyResult<String> {
+        to_json(&self.lock()?.restart().map_err(value_err)?)
+    }
+
+    /// Re-plans from the current state.
+    fn replan(&self) -> PyResult<String> {
+        to_json(&self.lock()?.replan().map_err(value_err)?)
+    }
+
+    /// Applies an intervention given as JSON (`{"kind": "place", "body": "block0", "xy": [x, y]}`
+    /// or `{"kind": "impulse", ...}`); a refused one raises ValueError and changes nothing.
+    fn intervene(&self, json: &str) -> PyResult<String> {
+        let iv: Intervention = serde_json::from_str(json).map_err(value_err)?;
+        to_json(&self.lock()?.intervene(&iv).map_err(value_err)?)
+    }
+
+    /// The policy's last attention (`{"weights": [layers][heads][tokens], "plan_tokens": n}`), or None.
+    fn attention(&self) -> PyResult<Option<String>> {
+        self.lock()?.attention().map(to_json).transpose()
+    }
+
+    /// The episode's digest so far.
+    fn digest(&self) -> PyResult<String> {
+        Ok(self.lock()?.digest())
+    }
+}
+
 /// The registered task ids.
 #[pyfunction]
 fn task_ids() -> Vec<&'static str> {
@@ -322,6 +412,7 @@ fn oracle_episode(task: &str, seed: u64) -> PyResult<(bool, usize)> {
 fn _tr2(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<VecEnv>()?;
     m.add_class::<Policy>()?;
+    m.add_class::<Player>()?;
     m.add_function(wrap_pyfunction!(plan, m)?)?;
     m.add_function(wrap_pyfunction!(rust_digest, m)?)?;
     m.add_function(wrap_pyfunction!(task_ids, m)?)?;
