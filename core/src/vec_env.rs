@@ -107,6 +107,9 @@ pub struct StepBatch {
 pub struct VecEnv {
     envs: Vec<TrajectoryEnv>,
     obs: Vec<Option<TrajObs>>,
+    /// Each env's padded plan tokens and their mask, with the plan version they were made for:
+    /// plans change a few times an episode, observations every step.
+    tokens: Vec<(u64, Vec<f32>, Vec<u8>)>,
     ended: Vec<bool>,
     episodes: Vec<u64>,
     seed: u64,
@@ -137,7 +140,15 @@ impl VecEnv {
             sgc_dim: obs_dim + plan_dim,
             max_steps: info.max_steps,
         };
-        Ok(Self { envs, obs: vec![None; n], ended: vec![false; n], episodes: vec![0; n], seed: 0, layout })
+        Ok(Self {
+            envs,
+            obs: vec![None; n],
+            tokens: vec![(u64::MAX, Vec::new(), Vec::new()); n],
+            ended: vec![false; n],
+            episodes: vec![0; n],
+            seed: 0,
+            layout,
+        })
     }
 
     /// The shapes of one env's inputs.
@@ -218,7 +229,7 @@ impl VecEnv {
         Ok(out)
     }
 
-    fn gather(&self) -> ObsBatch {
+    fn gather(&mut self) -> ObsBatch {
         let l = &self.layout;
         let n = self.envs.len();
         let mut b = ObsBatch {
@@ -229,11 +240,14 @@ impl VecEnv {
             gc: Vec::with_capacity(n * l.gc_dim),
             sgc: Vec::with_capacity(n * l.sgc_dim),
         };
-        for (env, obs) in self.envs.iter().zip(&self.obs) {
+        for ((env, obs), cached) in self.envs.iter().zip(&self.obs).zip(&mut self.tokens) {
             let obs = obs.as_ref().expect("gathered after a reset");
-            let tokens = PlanTokens::new(env.policy_tokens(), l.max_len);
-            b.plan.extend_from_slice(&tokens.values);
-            b.plan_mask.extend(tokens.mask.iter().map(|&m| u8::from(m)));
+            if cached.0 != obs.plan_version {
+                let tokens = PlanTokens::new(env.policy_tokens(), l.max_len);
+                *cached = (obs.plan_version, tokens.values, tokens.mask.iter().map(|&m| u8::from(m)).collect());
+            }
+            b.plan.extend_from_slice(&cached.1);
+            b.plan_mask.extend_from_slice(&cached.2);
             b.frames.extend_from_slice(&obs.frames);
             b.frame_mask.extend(obs.frame_mask.iter().map(|&m| u8::from(m)));
             b.gc.extend(env.gc_input());
@@ -316,5 +330,8 @@ mod tests {
         assert!(s.reset[1] && s.reset[0] && s.reward[1] == 0.0, "both ran to the limit");
         let fresh = lone.reset(103).unwrap();
         assert_eq!(s.obs.frames[8..16], fresh.frames[..]);
+        // Its plan tokens are the new episode's, not the cached ones of the last.
+        let tokens = PlanTokens::new(lone.policy_tokens(), 32);
+        assert_eq!(s.obs.plan[128..256], tokens.values[..]);
     }
 }
