@@ -10,10 +10,10 @@
 
 use burn::module::Module;
 use burn::nn::{Embedding, EmbeddingConfig, LayerNorm, LayerNormConfig, Linear, LinearConfig};
-use burn::tensor::activation::{gelu, softmax};
+use burn::tensor::activation::{gelu, sigmoid, softmax};
 use burn::tensor::{Device, Int, Tensor, TensorData};
 
-use super::{InputNorm, ModelConfig};
+use super::{Activation, InputNorm, ModelConfig};
 
 /// Additive attention bias of masked keys: exp underflows to exactly 0 in f32.
 const MASKED: f32 = -1.0e9;
@@ -28,10 +28,12 @@ pub struct Block {
     fc: Linear,
     fc_out: Linear,
     heads: usize,
+    #[module(skip)]
+    activation: Activation,
 }
 
 impl Block {
-    fn new(e: usize, heads: usize, device: &Device) -> Self {
+    fn new(e: usize, heads: usize, activation: Activation, device: &Device) -> Self {
         Self {
             ln1: LayerNormConfig::new(e).with_epsilon(1e-5).init(device),
             qkv: LinearConfig::new(e, 3 * e).init(device),
@@ -40,6 +42,7 @@ impl Block {
             fc: LinearConfig::new(e, 4 * e).init(device),
             fc_out: LinearConfig::new(4 * e, e).init(device),
             heads,
+            activation,
         }
     }
 
@@ -115,8 +118,21 @@ impl Block {
     }
 
     fn mlp(&self, x: Tensor<3>) -> Tensor<3> {
-        linear(&self.fc_out, gelu(linear(&self.fc, self.ln2.forward(x))))
+        let h = linear(&self.fc, self.ln2.forward(x));
+        let h = match self.activation {
+            Activation::GeluErf => gelu(h),
+            Activation::GeluNew => gelu_new(h),
+        };
+        linear(&self.fc_out, h)
     }
+}
+
+/// HF's `gelu_new` as `x·σ(2·√(2/π)·(x + 0.044715x³))`, since `(1 + tanh z)/2 = σ(2z)`.
+pub fn gelu_new<const D: usize>(x: Tensor<D>) -> Tensor<D> {
+    const A: f32 = 1.595_769_1; // 2·√(2/π)
+    const B: f32 = 0.071_354_8; // 2·√(2/π)·0.044715
+    let z = x.clone() * (x.clone().powi_scalar(2) * B + A);
+    x * sigmoid(z)
 }
 
 /// `layer` applied to every token of `[B, T, I]`, as one `[B·T, I]` product: burn multiplies a
@@ -329,7 +345,7 @@ impl Gpt2 {
         let e = cfg.embed;
         Self {
             embed: TokenEmbed::new(cfg, device),
-            blocks: (0..cfg.layers).map(|_| Block::new(e, cfg.heads, device)).collect(),
+            blocks: (0..cfg.layers).map(|_| Block::new(e, cfg.heads, cfg.activation, device)).collect(),
             ln_f: LayerNormConfig::new(e).with_epsilon(1e-5).init(device),
         }
     }

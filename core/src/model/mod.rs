@@ -85,6 +85,29 @@ pub struct ModelConfig {
     /// see [`crate::traj_env::TrajConfig::goal_frame_z`]). Off in old checkpoints.
     #[serde(default)]
     pub goal_frame_z: bool,
+    /// The GPT-2 blocks' activation: the exact erf GELU (what every checkpoint without the field
+    /// was trained with) or `gelu_new`, the tanh form the reference's HF GPT-2 uses.
+    #[serde(default, skip_serializing_if = "Activation::is_erf")]
+    pub activation: Activation,
+}
+
+/// The activation inside the GPT-2 blocks' MLP.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Activation {
+    /// `x·Φ(x)` with the exact erf.
+    #[default]
+    GeluErf,
+    /// HF's `gelu_new`, `x/2·(1 + tanh(√(2/π)(x + 0.044715x³)))`, computed as the equal
+    /// `x·σ(x·(1.5957691 + 0.0713548·x²))`: five elementwise kernels and one sigmoid, no erf.
+    GeluNew,
+}
+
+impl Activation {
+    /// Whether this is the default [`Activation::GeluErf`].
+    pub fn is_erf(&self) -> bool {
+        *self == Activation::GeluErf
+    }
 }
 
 /// `x' = (x - shift) / scale` per dimension of the plan tokens and of the student frames.
@@ -154,6 +177,7 @@ impl ModelConfig {
             input_norm: None,
             goal_frame: false,
             goal_frame_z: false,
+            activation: Activation::GeluErf,
         }
     }
 
@@ -177,6 +201,7 @@ impl ModelConfig {
             input_norm: None,
             goal_frame: false,
             goal_frame_z: false,
+            activation: Activation::GeluErf,
         }
     }
 

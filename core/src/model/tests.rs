@@ -522,3 +522,26 @@ proptest::proptest! {
         let _ = Checkpoint::from_bytes(&good[..i], &d);
     }
 }
+
+#[test]
+fn gelu_new_is_the_tanh_form_and_close_to_the_exact_gelu() {
+    use burn::tensor::activation::gelu;
+    let device = Device::flex();
+    let xs: Vec<f32> = (-600..=600).map(|i| i as f32 / 100.0).collect();
+    let t = Tensor::<1>::from_data(TensorData::new(xs.clone(), [xs.len()]), &device);
+    let new: Vec<f32> = super::gpt2::gelu_new(t.clone()).into_data().iter::<f32>().collect();
+    let erf: Vec<f32> = gelu(t).into_data().iter::<f32>().collect();
+    for ((x, n), e) in xs.iter().zip(&new).zip(&erf) {
+        let tanh_form = 0.5 * x * (1.0 + ((2.0 / std::f32::consts::PI).sqrt() * (x + 0.044715 * x * x * x)).tanh());
+        assert!((n - tanh_form).abs() < 1e-5, "x = {x}: {n} vs {tanh_form}");
+        assert!((n - e).abs() < 1e-3, "x = {x}: gelu_new {n}, exact {e}");
+    }
+    // Configs and headers without the field mean the exact form, and leave it out when writing.
+    let cfg = ModelConfig::box_pusher(Arch::Gpt2);
+    assert_eq!(cfg.activation, Activation::GeluErf);
+    assert!(!serde_json::to_string(&cfg).unwrap().contains("activation"));
+    let new_cfg = ModelConfig { activation: Activation::GeluNew, ..cfg };
+    let text = serde_json::to_string(&new_cfg).unwrap();
+    assert!(text.contains("\"activation\":\"gelu_new\""), "{text}");
+    assert_eq!(serde_json::from_str::<ModelConfig>(&text).unwrap(), new_cfg);
+}
