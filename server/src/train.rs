@@ -219,13 +219,13 @@ pub fn train(args: &TrainArgs, out: &mut dyn Write, stop: Arc<AtomicBool>, on_ep
                     .with_context(|| format!("starting from {}", ck.display()))?;
                 writeln!(out, "starting from the weights of {}", ck.display())?;
                 if args.warm_start_after_init {
-                    warm_start(&mut trainer, dir, out)?;
+                    warm_start(&mut trainer, dir, out, &stop)?;
                 }
                 trainer
             }
             None => {
                 let mut trainer = Trainer::new(cfg, &device).map_err(anyhow::Error::msg)?;
-                warm_start(&mut trainer, dir, out)?;
+                warm_start(&mut trainer, dir, out, &stop)?;
                 trainer
             }
         };
@@ -256,7 +256,9 @@ pub fn train(args: &TrainArgs, out: &mut dyn Write, stop: Arc<AtomicBool>, on_ep
             best.best_success = Some(m.success_rate);
             write_atomic(&dir.join("best_success.safetensors"), &bytes)?;
         }
-        let validation = if trainer.validation_due() { Some(trainer.validate()?) } else { None };
+        // A stop during validation commits the epoch without it rather than waiting for the rest.
+        let validation =
+            if trainer.validation_due() { trainer.validate_until(&|| stop.load(Ordering::SeqCst))? } else { None };
         if let Some(v) = &validation {
             let mut line = serde_json::to_value(v)?;
             line["epoch"] = m.epoch.into();
@@ -301,15 +303,15 @@ pub fn train(args: &TrainArgs, out: &mut dyn Write, stop: Arc<AtomicBool>, on_ep
 
 /// Runs the config's warm start (if any) before the first epoch; its rounds go to `warm_start.jsonl`.
 /// Nothing is committed until epoch 1, so a run stopped here starts over.
-fn warm_start(trainer: &mut Trainer, dir: &Path, out: &mut dyn Write) -> Result<()> {
+fn warm_start(trainer: &mut Trainer, dir: &Path, out: &mut dyn Write, stop: &AtomicBool) -> Result<()> {
     if trainer.config().warm_start.is_none() {
         return Ok(());
     }
     let path = dir.join("warm_start.jsonl");
     std::fs::write(&path, "")?;
     let mut failed = None;
-    trainer
-        .warm_start(&mut |r| {
+    let done = trainer.warm_start(
+        &mut |r| {
             let line = serde_json::to_string(r).map(|l| l + "\n").map_err(anyhow::Error::from);
             let res = line.and_then(|l| append(&path, &l)).and_then(|()| {
                 writeln!(
@@ -327,8 +329,15 @@ fn warm_start(trainer: &mut Trainer, dir: &Path, out: &mut dyn Write) -> Result<
             if let Err(e) = res {
                 failed.get_or_insert(e);
             }
-        })
-        .map_err(anyhow::Error::msg)?;
+        },
+        &|| stop.load(Ordering::SeqCst),
+    );
+    match done {
+        // Stopped: the epoch loop sees the same flag and ends the run before its first epoch.
+        Err(e) if e == tr2_core::ppo::clone::WARM_START_STOPPED => return Ok(()),
+        Err(e) => bail!(e),
+        Ok(_) => {}
+    }
     failed.map_or(Ok(()), Err)
 }
 

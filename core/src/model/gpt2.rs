@@ -129,7 +129,7 @@ impl Block {
 
 /// HF's `gelu_new` as `x·σ(2·√(2/π)·(x + 0.044715x³))`, since `(1 + tanh z)/2 = σ(2z)`.
 pub fn gelu_new<const D: usize>(x: Tensor<D>) -> Tensor<D> {
-    const A: f32 = 1.595_769_1; // 2·√(2/π)
+    const A: f32 = 1.595_769; // 2·√(2/π)
     const B: f32 = 0.071_354_8; // 2·√(2/π)·0.044715
     let z = x.clone() * (x.clone().powi_scalar(2) * B + A);
     x * sigmoid(z)

@@ -117,13 +117,22 @@ pub struct RoundReport {
 }
 
 /// Seeds of warm-start episodes: a block of the training range no PPO epoch reaches first.
+/// The error of a warm start that was asked to stop.
+pub const WARM_START_STOPPED: &str = "the warm start was stopped";
+
 fn seed_of(run_seed: u64, round: usize, episode: usize) -> u64 {
     TRAIN_SEED_BASE + (1 << 61) + (run_seed % (1 << 20)) * (1 << 32) + (round as u64) * (1 << 24) + episode as u64
 }
 
 impl Trainer {
     /// Runs the warm start of the run's config (if any) on the actor; `on_round` sees each round.
-    pub fn warm_start(&mut self, on_round: &mut dyn FnMut(&RoundReport)) -> Result<Vec<RoundReport>, String> {
+    /// `stop` is asked between batches of episodes: once it says stop, the warm start ends with
+    /// [`WARM_START_STOPPED`] (a cancelled job does not wait for the round).
+    pub fn warm_start(
+        &mut self,
+        on_round: &mut dyn FnMut(&RoundReport),
+        stop: &dyn Fn() -> bool,
+    ) -> Result<Vec<RoundReport>, String> {
         // `Trainer::new` validated the config, warm start included.
         let Some(ws) = self.cfg.warm_start.clone() else { return Ok(Vec::new()) };
         let n = self.cfg.ppo.n_envs;
@@ -138,6 +147,9 @@ impl Trainer {
             let takeover = 0.5f64.powi(round as i32);
             let mut successes = 0usize;
             for first in (0..ws.episodes).step_by(n) {
+                if stop() {
+                    return Err(WARM_START_STOPPED.into());
+                }
                 let count = n.min(ws.episodes - first);
                 let seeds: Vec<u64> = (first..first + count).map(|e| seed_of(self.cfg.seed, round, e)).collect();
                 successes += self.record(&seeds, takeover, &mut rng, &mut buf, &mut plans)?;
@@ -418,7 +430,7 @@ mod tests {
         let ws = WarmStartConfig { rounds: 2, episodes: 8, steps: 150, batch: 128, ..tiny() };
         let mut trainer = Trainer::new(box_pusher_clone(ws, 4), &Device::flex()).unwrap();
         let mut seen = Vec::new();
-        let reports = trainer.warm_start(&mut |r| seen.push(r.round)).unwrap();
+        let reports = trainer.warm_start(&mut |r| seen.push(r.round), &|| false).unwrap();
         assert_eq!(seen, vec![0, 1]);
         // Round 0 is the oracle driving: it solves these training seeds.
         assert!(reports[0].success_rate >= 0.75, "oracle round: {:?}", reports[0]);
@@ -429,13 +441,42 @@ mod tests {
         assert!(reports[1].log_std.iter().all(|&l| (-3.0..-0.5).contains(&l)), "{:?}", reports[1]);
     }
 
+    #[test]
+    fn a_stop_ends_the_warm_start_and_the_validation_between_episodes() {
+        let ws = WarmStartConfig { rounds: 2, episodes: 8, steps: 150, batch: 128, ..tiny() };
+        let mut cfg = box_pusher_clone(ws, 4);
+        cfg.validation =
+            crate::ppo::ValidationConfig { every: 1, episodes: 40, seed: crate::ppo::VALIDATION_SEED_BASE };
+        let mut trainer = Trainer::new(cfg.clone(), &Device::flex()).unwrap();
+        // Round 0 is two batches of 4 episodes: stopped when asked before the second, it never finishes.
+        let asked = std::cell::Cell::new(0);
+        let mut seen = Vec::new();
+        let err = trainer.warm_start(&mut |r| seen.push(r.round), &|| {
+            asked.set(asked.get() + 1);
+            asked.get() > 1
+        });
+        assert_eq!(err.unwrap_err(), WARM_START_STOPPED);
+        assert!(seen.is_empty() && asked.get() == 2);
+        // Validation: stopped before its first chunk gives nothing; never stopped, its chunks add
+        // up to the one evaluation of all its episodes.
+        assert!(trainer.validate_until(&|| true).unwrap().is_none());
+        let chunked = trainer.validate().unwrap();
+        let (net, device) = (trainer.net.valid(), Device::flex());
+        let opts = crate::rollout::EpisodeOptions { dynamics: Some(cfg.env.dynamics), ..Default::default() };
+        let whole =
+            crate::rollout::evaluate_policy("box-pusher", &net, &cfg.model, 40, cfg.validation.seed, &opts, &device)
+                .unwrap()
+                .0;
+        assert_eq!(chunked, whole);
+    }
+
     /// The oracle solves box-pusher seeds well inside its 200 steps; full episodes record all 200.
     #[test]
     fn full_episodes_run_past_success_to_the_time_limit() {
         let run = |full_episodes| {
             let ws = WarmStartConfig { episodes: 2, full_episodes, ..tiny() };
             let mut trainer = Trainer::new(box_pusher_clone(ws, 2), &Device::flex()).unwrap();
-            trainer.warm_start(&mut |_| {}).unwrap().remove(0)
+            trainer.warm_start(&mut |_| {}, &|| false).unwrap().remove(0)
         };
         let (short, full) = (run(false), run(true));
         assert_eq!(short.success_rate, 1.0);

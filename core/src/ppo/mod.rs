@@ -30,6 +30,9 @@ use crate::rollout::{self, EpisodeOptions, EvalReport, Pool, RolloutError, TRAIN
 use crate::task::{self, TaskError};
 use crate::traj_env::{TrajConfig, TrajObs, TrajectoryEnv};
 
+/// Validation episodes run between two looks at a stop request.
+pub const VALIDATION_CHUNK: usize = 16;
+
 /// This epoch's streams of episode starts: pool entries and plan families.
 struct Starts {
     pool: Option<(Pool, crate::Rng)>,
@@ -268,10 +271,26 @@ impl Trainer {
     /// Runs the current deterministic policy on the validation seeds, as `tr2 eval` would (stop at
     /// the first success, the task's episode length).
     pub fn validate(&self) -> Result<EvalReport, RolloutError> {
+        Ok(self.validate_until(&|| false)?.expect("never stopped"))
+    }
+
+    /// [`Self::validate`], in chunks of [`VALIDATION_CHUNK`] episodes with `stop` asked between
+    /// them: `None` once it says stop (a cancelled job does not wait for the rest).
+    pub fn validate_until(&self, stop: &dyn Fn() -> bool) -> Result<Option<EvalReport>, RolloutError> {
         let v = &self.cfg.validation;
         let (net, device) = (self.net.valid(), self.device.clone().inner());
         let opts = EpisodeOptions { dynamics: Some(self.cfg.env.dynamics), ..Default::default() };
-        Ok(rollout::evaluate_policy(&self.cfg.task, &net, &self.cfg.model, v.episodes, v.seed, &opts, &device)?.0)
+        let mut episodes = Vec::with_capacity(v.episodes);
+        for first in (0..v.episodes).step_by(VALIDATION_CHUNK) {
+            if stop() {
+                return Ok(None);
+            }
+            let n = VALIDATION_CHUNK.min(v.episodes - first);
+            let seed = v.seed + first as u64;
+            episodes
+                .extend(rollout::evaluate_policy(&self.cfg.task, &net, &self.cfg.model, n, seed, &opts, &device)?.1);
+        }
+        Ok(Some(EvalReport::from_episodes(&self.cfg.task, v.seed, &episodes)))
     }
 
     /// The optimiser state, serialised.
