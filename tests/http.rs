@@ -152,6 +152,9 @@ fn only_local_host_names_are_served() {
         assert_eq!(status_with_host(addr, host), 403, "{host:?}");
     }
     assert!(tr2_server::http::host_allowed("lab-box:8080", &["lab-box".into()]));
+    // Host names compare without case, however `--allow-host` spelled them.
+    assert!(tr2_server::http::host_allowed("Lab-Box:8080", &["LAB-box".into()]));
+    assert!(!tr2_server::http::host_allowed("lab-box.evil:8080", &["lab-box".into()]));
 }
 
 #[test]

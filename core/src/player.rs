@@ -4,8 +4,11 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::controller::{Attention, Controller};
+use burn::tensor::Device;
+
+use crate::controller::{Attention, Controller, PolicyController};
 use crate::env::{Intervention, StepInfo};
+use crate::model::checkpoint::Checkpoint;
 use crate::rollout::{EpisodeDigest, RolloutError};
 use crate::task;
 use crate::traj_env::{TrajConfig, TrajObs, TrajectoryEnv};
@@ -96,6 +99,16 @@ impl Player {
             actions: Vec::new(),
             last: None,
         })
+    }
+
+    /// Starts `task_id` from `seed` driven by `ck`'s policy, recording its attention, with the
+    /// frame layout the policy expects; a checkpoint made for another layout is refused.
+    pub fn with_policy(task_id: &str, seed: u64, ck: Checkpoint, device: &Device) -> Result<Self, RolloutError> {
+        ck.check_task(task::make(task_id)?.as_ref())?;
+        let m = ck.header.model.clone();
+        let mut player = Self::new(task_id, seed, TrajConfig::for_policy(&m))?;
+        player.set_controller(Box::new(PolicyController::new(ck.net, m, device).with_attention()));
+        Ok(player)
     }
 
     /// Hands control to `controller` (the oracle, a policy, …); the episode goes on.

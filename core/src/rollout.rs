@@ -180,6 +180,9 @@ pub enum RolloutError {
     /// The task does not support what the options asked for.
     #[error("{0}")]
     Unsupported(String),
+    /// A checkpoint does not fit the task it was asked to drive.
+    #[error(transparent)]
+    Checkpoint(#[from] crate::model::checkpoint::CheckpointError),
 }
 
 /// SHA-256 over every observation, action and reward bit of an episode, in step order:

@@ -257,10 +257,12 @@ impl VecEnv {
     }
 }
 
-type Stepped = Option<Result<(TrajObs, StepResult), EnvError>>;
+/// One env's step, or `None` where it was skipped.
+pub(crate) type Stepped = Option<Result<(TrajObs, StepResult), EnvError>>;
 
-/// Steps the envs not marked `skip` with their rows of `actions`; in parallel where rayon is on.
-fn step_some(envs: &mut [TrajectoryEnv], actions: &[f32], act_dim: usize, skip: &[bool]) -> Vec<Stepped> {
+/// Steps the envs not marked `skip` with their rows of `actions`; in parallel where rayon is on
+/// (PPO's rollout steps all of them through here too).
+pub(crate) fn step_some(envs: &mut [TrajectoryEnv], actions: &[f32], act_dim: usize, skip: &[bool]) -> Vec<Stepped> {
     let one = |(e, (a, s)): (&mut TrajectoryEnv, (&[f32], &bool))| (!s).then(|| e.step(a));
     #[cfg(feature = "parallel")]
     {

@@ -331,11 +331,7 @@ impl Player {
             None => CorePlayer::new(task, seed, TrajConfig::default()).map_err(value_err)?,
             Some(path) => {
                 let ck = Checkpoint::load(std::path::Path::new(path), &device).map_err(value_err)?;
-                ck.check_task(tr2_core::task::make(task).map_err(value_err)?.as_ref()).map_err(value_err)?;
-                let m = ck.header.model.clone();
-                let mut p = CorePlayer::new(task, seed, TrajConfig::for_policy(&m)).map_err(value_err)?;
-                p.set_controller(Box::new(PolicyController::new(ck.net, m, &device).with_attention()));
-                p
+                CorePlayer::with_policy(task, seed, ck, &device).map_err(value_err)?
             }
         };
         if auto_replan {

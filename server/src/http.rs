@@ -106,7 +106,7 @@ pub fn app(state: AppState) -> Router {
     if let Some(pkg) = &state.pkg_dir {
         router = router.nest_service("/pkg", ServeDir::new(pkg));
     }
-    let hosts: Arc<[String]> = state.allowed_hosts.iter().map(|h| h.to_ascii_lowercase()).collect();
+    let hosts: Arc<[String]> = state.allowed_hosts.iter().cloned().collect();
     router
         .fallback_service(files)
         .layer(axum::middleware::from_fn(move |req: axum::extract::Request, next: axum::middleware::Next| {
@@ -135,7 +135,7 @@ pub fn host_allowed(host: &str, extra: &[String]) -> bool {
         Some(rest) => rest.split(']').next().unwrap_or_default().to_string(),
         None => host.rsplit_once(':').map_or(host.as_str(), |(name, _)| name).to_string(),
     };
-    ["localhost", "127.0.0.1", "::1"].contains(&name.as_str()) || extra.contains(&name)
+    ["localhost", "127.0.0.1", "::1"].contains(&name.as_str()) || extra.iter().any(|e| e.eq_ignore_ascii_case(&name))
 }
 
 async fn tasks() -> ApiResult<Json<Value>> {

@@ -42,8 +42,7 @@ fn origin_allowed(headers: &HeaderMap, allowed: &[String]) -> bool {
 
 /// Upgrades same-origin requests from allowed origins (403 otherwise), with messages capped at 1 MiB.
 pub async fn upgrade(State(state): State<Arc<AppState>>, headers: HeaderMap, ws: WebSocketUpgrade) -> Response {
-    let allowed: Vec<String> = state.allowed_hosts.iter().map(|h| h.to_ascii_lowercase()).collect();
-    if !origin_allowed(&headers, &allowed) {
+    if !origin_allowed(&headers, &state.allowed_hosts) {
         return ApiError(StatusCode::FORBIDDEN, "cross-origin websocket refused".into()).into_response();
     }
     let jobs = state.jobs.clone();

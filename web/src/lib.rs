@@ -2,7 +2,6 @@
 //! every function converts JSON in and out and calls core.
 
 use tr2_core::burn::tensor::Device;
-use tr2_core::controller::PolicyController;
 use tr2_core::env::Intervention;
 use tr2_core::model::checkpoint::Checkpoint;
 use tr2_core::player::{AutoReplan, Player as CorePlayer};
@@ -69,11 +68,8 @@ impl Player {
     pub fn load_checkpoint(&mut self, bytes: &[u8]) -> Result<(), JsError> {
         let device = Device::flex();
         let ck = Checkpoint::from_bytes(bytes, &device).map_err(js_err)?;
-        ck.check_task(task::make(&self.task).map_err(js_err)?.as_ref()).map_err(js_err)?;
-        let m = ck.header.model.clone();
-        self.inner = CorePlayer::new(&self.task, self.seed, TrajConfig::for_policy(&m)).map_err(js_err)?;
+        self.inner = CorePlayer::with_policy(&self.task, self.seed, ck, &device).map_err(js_err)?;
         self.inner.set_auto_replan(self.auto.clone());
-        self.inner.set_controller(Box::new(PolicyController::new(ck.net, m, &device).with_attention()));
         Ok(())
     }
 

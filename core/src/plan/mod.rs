@@ -100,6 +100,13 @@ pub enum PlanError {
     },
 }
 
+impl PlanError {
+    /// The refusal of a task whose abstract env has the heuristic alone.
+    pub fn heuristic_only(task: &str, family: PlanFamily) -> Self {
+        PlanError::Family { task: task.into(), family, known: PlanFamily::Heuristic.name().into() }
+    }
+}
+
 /// A family of abstract plans for one layout. The heuristic is the paper's planner; the others
 /// dream the shapes people draw, with the same magic point mass, so that a policy can be trained
 /// and measured on plans that are not axis-aligned (RT-Trajectory and RT-Sketch train on varied

@@ -776,18 +776,11 @@ fn oracle_label(oracle: &mut dyn Controller, env: &TrajectoryEnv, obs: &TrajObs)
 
 /// Steps every env with its slice of `actions`; in parallel where rayon is on.
 fn step_all(envs: &mut [TrajectoryEnv], actions: &[f32], act_dim: usize) -> Result<Vec<Stepped>, String> {
-    #[cfg(feature = "parallel")]
-    {
-        use rayon::prelude::*;
-        envs.par_iter_mut()
-            .zip(actions.par_chunks(act_dim))
-            .map(|(e, a)| e.step(a).map_err(|e| e.to_string()))
-            .collect()
-    }
-    #[cfg(not(feature = "parallel"))]
-    {
-        envs.iter_mut().zip(actions.chunks(act_dim)).map(|(e, a)| e.step(a).map_err(|e| e.to_string())).collect()
-    }
+    let skip = vec![false; envs.len()];
+    crate::vec_env::step_some(envs, actions, act_dim, &skip)
+        .into_iter()
+        .map(|r| r.expect("no env was skipped").map_err(|e| e.to_string()))
+        .collect()
 }
 
 /// The actor's PPO loss, the clipped surrogate `−mean(min(r·A, clip(r, 1 − ε, 1 + ε)·A))` with

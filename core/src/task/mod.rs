@@ -53,7 +53,7 @@ pub trait TaskEnv: Env {
     fn plan_drawn(&self, family: PlanFamily, draw: u64) -> Result<Vec<Vec<f32>>, PlanError> {
         match family {
             PlanFamily::Heuristic => self.plan(draw as usize),
-            _ => Err(PlanError::Family { task: self.info().id.clone(), family, known: "heuristic".into() }),
+            _ => Err(PlanError::heuristic_only(&self.info().id, family)),
         }
     }
     /// A plan dreamed from a person's sketch of agent positions.
@@ -356,7 +356,7 @@ impl TaskEnv for BoxPusherTask {
         }
         if cfg.obstacles {
             // Generated shapes ignore obstacles, which the obstacle test's plans must avoid.
-            return Err(PlanError::Family { task: self.info.id.clone(), family, known: "heuristic".into() });
+            return Err(PlanError::heuristic_only(&self.info.id, family));
         }
         plan::box_pusher::generated(&self.env().layout(), family, draw, cfg.world_half - cfg.half_size)
     }
