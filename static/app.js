@@ -816,6 +816,8 @@ window.tr2 = {
       sketch: sketchPoints(),
     };
   },
+  // The actions the player took this episode, for comparing with a native rollout.
+  actions: () => (st.player ? JSON.parse(st.player.actions()) : []),
   // Canvas pixels of a world point in the 3-D view (Block Stacking).
   toPixels: (xyz) => view3d?.toPixels(xyz) ?? null,
   loadEpisode,

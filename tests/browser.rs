@@ -9,6 +9,7 @@ use std::process::Command;
 use tr2_core::burn::tensor::Device;
 use tr2_core::controller::{Controller, PolicyController};
 use tr2_core::model::checkpoint::Checkpoint;
+use tr2_core::player::Player;
 use tr2_core::rollout::{EpisodeDigest, EpisodeOptions, EpisodeReport, evaluate, run_episode};
 use tr2_core::task;
 use tr2_core::traj_env::{TrajConfig, TrajectoryEnv};
@@ -17,6 +18,11 @@ use tr2_server::webbuild;
 
 const POLICY: &str = "box-pusher-gpt2-warm/best_return.safetensors";
 const COUCH_POLICY: &str = "couch-gpt2-ft/best_validation.safetensors";
+const STACK_POLICY: &str = "stack-gpt2-lift-home-plinth-247/latest.safetensors";
+
+/// How far a browser action may be from the native one: burn-flex's native (AVX/FMA, rayon) and
+/// wasm simd128 kernels sum in different orders, so the last bits of an action may differ.
+const ACTION_TOLERANCE: f32 = 1e-4;
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
@@ -214,4 +220,70 @@ fn the_workbench_works_in_headless_chromium() {
         "sketch episode (seed {sketch_seed}): digests {} (native {native_digest})",
         if result["sketch_policy_digest"] == native_digest.as_str() { "equal" } else { "differ in the last bits" }
     );
+}
+
+/// A policy episode as the core player plays it natively: success, steps, digest.
+fn native_player_episode(task_id: &str, policy: &str, seed: u64) -> (bool, usize, String) {
+    let device = Device::flex();
+    let ck = Checkpoint::load(&root().join("static/models").join(policy), &device).unwrap();
+    let mut player = Player::with_policy(task_id, seed, ck, &device).unwrap();
+    let frames = player.step(10_000).unwrap();
+    let last = frames.last().expect("at least one step");
+    (last.success, last.step, player.digest())
+}
+
+/// Replays `actions` natively on the player's env and, at each state, asks the native policy for
+/// its own action: the replay's success, steps and digest, and the largest action difference.
+fn native_replay(task_id: &str, policy: &str, seed: u64, actions: &[Vec<f32>]) -> (bool, usize, String, f32) {
+    let device = Device::flex();
+    let ck = Checkpoint::load(&root().join("static/models").join(policy), &device).unwrap();
+    let m = ck.header.model.clone();
+    let traj = TrajConfig { early_success: true, ..TrajConfig::for_policy(&m) };
+    let mut env = TrajectoryEnv::new(task::make(task_id).unwrap(), traj);
+    let mut obs = env.reset(seed).unwrap();
+    let mut policy = PolicyController::new(ck.net, m, &device);
+    let mut digest = EpisodeDigest::new(&obs.obs);
+    let (mut success, mut worst) = (false, 0.0f32);
+    for (t, a) in actions.iter().enumerate() {
+        let native = policy.act(&env, &obs);
+        assert_eq!(native.len(), a.len());
+        worst = native.iter().zip(a).map(|(x, y)| (x - y).abs()).fold(worst, f32::max);
+        let (next, r) = env.step(a).unwrap();
+        digest.step(a, &next.obs, r.reward);
+        obs = next;
+        success = r.info.success;
+        if r.terminated || r.truncated {
+            assert_eq!(t + 1, actions.len(), "the replay ended before the browser's episode did");
+        }
+    }
+    (success, actions.len(), digest.hex(), worst)
+}
+
+#[test]
+fn shipped_policies_act_in_the_browser_as_natively() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let Some((chromium, e2e, pkg)) = browser_setup() else { return };
+    let cases = [("box-pusher", POLICY, 3u64), ("couch-short-3", COUCH_POLICY, 3), ("stack-train", STACK_POLICY, 3)];
+    let json: Vec<_> = cases.iter().map(|(t, p, s)| serde_json::json!({"task": t, "policy": p, "seed": s})).collect();
+    let result = run_script("policy.mjs", &chromium, &e2e, pkg, &[("CASES", serde_json::json!(json).to_string())]);
+    for (task_id, policy, seed) in cases {
+        let b = result.as_array().unwrap().iter().find(|r| r["task"] == task_id).expect("a browser episode per case");
+        let actions: Vec<Vec<f32>> = serde_json::from_value(b["actions"].clone()).unwrap();
+        let steps = b["steps"].as_u64().unwrap() as usize;
+        assert_eq!(actions.len(), steps, "{task_id}: one action per step");
+        // The env is bit-identical on both targets: the browser's actions replayed natively give its digest.
+        let (success, replay_steps, digest, worst) = native_replay(task_id, policy, seed, &actions);
+        assert_eq!(b["digest"], digest.as_str(), "{task_id} seed {seed}: the replay's digest");
+        assert_eq!((b["success"].as_bool(), steps), (Some(success), replay_steps), "{task_id} seed {seed}");
+        // The policy agrees to summation order in every state of the browser's episode.
+        assert!(worst <= ACTION_TOLERANCE, "{task_id} seed {seed}: an action differs by {worst} from the native one");
+        // Closed loop, those last bits compound; the outcome holds on these seeds.
+        let (native_success, native_steps, native_digest) = native_player_episode(task_id, policy, seed);
+        eprintln!(
+            "{task_id} seed {seed}: browser {steps} steps, native {native_steps}, success {success}, \
+             largest action difference {worst:.2e}, closed-loop digests {}",
+            if native_digest == digest { "equal" } else { "differ" }
+        );
+        assert_eq!(native_success, success, "{task_id} seed {seed}: the native closed loop's outcome");
+    }
 }

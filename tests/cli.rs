@@ -104,6 +104,9 @@ fn unknown_tasks_and_bad_numbers_are_clear_errors() {
     // main prefixes every error with "error: "; clap's own prefix must not double it.
     let err = tr2(&["eval"]).unwrap_err();
     assert!(err.starts_with("the following required arguments"), "{err}");
+    // A tiny ε is refused by its bound, once (it exhausted memory before), and names the bound.
+    let err = tr2(&["eval", "--task", "box-pusher", "--episodes", "1", "--epsilon", "1e-9"]).unwrap_err();
+    assert!(err.contains("at most 100000") && err.matches("use a larger epsilon").count() == 1, "{err}");
 }
 
 #[test]

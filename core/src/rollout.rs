@@ -173,16 +173,30 @@ pub enum RolloutError {
     Task(#[from] TaskError),
     /// The plan was refused.
     #[error("plan: {0}")]
-    Plan(#[from] PlanError),
+    Plan(PlanError),
     /// The env refused a step (e.g. a controller returned a bad action).
     #[error("env: {0}")]
-    Env(#[from] EnvError),
+    Env(EnvError),
     /// The task does not support what the options asked for.
     #[error("{0}")]
     Unsupported(String),
     /// A checkpoint does not fit the task it was asked to drive.
     #[error(transparent)]
     Checkpoint(#[from] crate::model::checkpoint::CheckpointError),
+}
+
+// The messages above already carry their cause, so these are plain conversions and not error
+// sources: a `{:#}` chain would print the cause twice.
+impl From<PlanError> for RolloutError {
+    fn from(e: PlanError) -> Self {
+        Self::Plan(e)
+    }
+}
+
+impl From<EnvError> for RolloutError {
+    fn from(e: EnvError) -> Self {
+        Self::Env(e)
+    }
 }
 
 /// SHA-256 over every observation, action and reward bit of an episode, in step order:

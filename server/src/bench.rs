@@ -233,3 +233,116 @@ pub fn api_figures() -> BTreeMap<String, f64> {
     m.insert("checkpoints_listed".into(), rows as f64);
     m
 }
+
+/// The load check: a Box Pusher GPT2 training job served on a loopback port, its epochs timed
+/// with no viewer and with `viewers` websocket clients subscribed to it, in alternating phases of
+/// `epochs` epochs (`rounds` of each). Seconds per epoch of each kind, their ratio, and the events
+/// each viewer received (so the viewers demonstrably did their work).
+pub fn viewer_figures(viewers: usize, epochs: usize, rounds: usize) -> Result<BTreeMap<String, f64>> {
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+    use std::time::Duration;
+
+    use crate::jobs::{JobSpec, JobStatus};
+
+    let root = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
+    let runs = std::env::temp_dir().join(format!("tr2-bench-viewers-{}", std::process::id()));
+    let state = crate::http::AppState::new(root.join("static"), runs.clone(), None);
+    let jobs = state.jobs.clone();
+    let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(1).enable_all().build()?;
+    let listener = rt.block_on(tokio::net::TcpListener::bind("127.0.0.1:0"))?;
+    let addr = listener.local_addr()?;
+    rt.spawn(async move { axum::serve(listener, crate::http::app(state)).await });
+
+    // Short epochs (one live rollout and one metrics event each), so that many fit in the run.
+    let overrides = ["ppo.steps_per_epoch=2000", "ppo.epochs=100000", "validation.every=0"];
+    let spec = JobSpec::Train {
+        preset: "box-pusher-gpt2".into(),
+        overrides: overrides.iter().map(|s| s.to_string()).collect(),
+        seed: None,
+    };
+    let id = jobs.start(spec)?.id;
+    let epoch = || jobs.get(&id).map_or(0, |j| j.epoch);
+    let wait_epochs = |n: usize| -> Result<f64> {
+        let start_epoch = epoch();
+        // Time from one epoch boundary to another.
+        while epoch() == start_epoch {
+            anyhow::ensure!(jobs.get(&id).is_some_and(|j| j.status == JobStatus::Running), "the training job stopped");
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        let (from, t0) = (epoch(), Instant::now());
+        while epoch() < from + n {
+            anyhow::ensure!(jobs.get(&id).is_some_and(|j| j.status == JobStatus::Running), "the training job stopped");
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        Ok(t0.elapsed().as_secs_f64() / n as f64)
+    };
+    // Warm-up: the first epochs fault in memory and fill caches.
+    wait_epochs(2)?;
+
+    let received = Arc::new(AtomicU64::new(0));
+    let (mut without, mut with) = (Vec::new(), Vec::new());
+    for _ in 0..rounds {
+        without.push(wait_epochs(epochs)?);
+        let stop = Arc::new(AtomicBool::new(false));
+        let subscribed = Arc::new(AtomicU64::new(0));
+        let clients: Vec<_> = (0..viewers)
+            .map(|_| {
+                let (stop, subscribed, received, id) = (stop.clone(), subscribed.clone(), received.clone(), id.clone());
+                std::thread::spawn(move || -> Result<()> {
+                    let (mut ws, _) = tungstenite::connect(format!("ws://{addr}/api/ws"))?;
+                    if let tungstenite::stream::MaybeTlsStream::Plain(s) = ws.get_mut() {
+                        s.set_read_timeout(Some(Duration::from_millis(100)))?;
+                    }
+                    ws.send(tungstenite::Message::text(serde_json::json!({ "subscribe": id }).to_string()))?;
+                    while !stop.load(Ordering::Relaxed) {
+                        match ws.read() {
+                            Ok(tungstenite::Message::Text(t)) if t.contains("\"subscribed\"") => {
+                                subscribed.fetch_add(1, Ordering::Relaxed);
+                            }
+                            Ok(tungstenite::Message::Text(_)) => {
+                                received.fetch_add(1, Ordering::Relaxed);
+                            }
+                            Ok(_) => {}
+                            Err(tungstenite::Error::Io(e))
+                                if matches!(
+                                    e.kind(),
+                                    std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+                                ) => {}
+                            Err(e) => return Err(e.into()),
+                        }
+                    }
+                    let _ = ws.close(None);
+                    Ok(())
+                })
+            })
+            .collect();
+        while subscribed.load(Ordering::Relaxed) < viewers as u64 {
+            anyhow::ensure!(!clients.iter().any(|c| c.is_finished()), "a viewer failed to connect");
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        with.push(wait_epochs(epochs)?);
+        stop.store(true, Ordering::Relaxed);
+        for c in clients {
+            c.join().map_err(|_| anyhow::anyhow!("a viewer thread panicked"))??;
+        }
+    }
+    jobs.cancel(&id);
+    jobs.wait_all();
+    drop(rt);
+    let _ = std::fs::remove_dir_all(&runs);
+
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let mut m = BTreeMap::new();
+    m.insert("viewers".into(), viewers as f64);
+    m.insert("epochs_per_phase".into(), epochs as f64);
+    m.insert("rounds".into(), rounds as f64);
+    m.insert("epoch_s_without_viewers".into(), mean(&without));
+    m.insert("epoch_s_with_viewers".into(), mean(&with));
+    m.insert("slowdown".into(), mean(&with) / mean(&without));
+    m.insert(
+        "events_per_viewer".into(),
+        received.load(Ordering::Relaxed) as f64 / viewers.max(1) as f64 / rounds as f64,
+    );
+    Ok(m)
+}

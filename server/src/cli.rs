@@ -270,6 +270,21 @@ enum BenchKind {
         #[arg(long)]
         json: bool,
     },
+    /// A training job's epoch time with and without websocket viewers subscribed (the load check).
+    Viewers {
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+        /// Viewers subscribed during the loaded phases.
+        #[arg(long, default_value_t = 50)]
+        viewers: usize,
+        /// Epochs timed per phase.
+        #[arg(long, default_value_t = 5)]
+        epochs: usize,
+        /// Phases of each kind, alternating (without, with, without, with, …).
+        #[arg(long, default_value_t = 3)]
+        rounds: usize,
+    },
     /// Policy step latency (cached vs uncached) and update throughput (shared vs unshared prefix).
     Model {
         /// Print one JSON object.
@@ -423,6 +438,13 @@ where
         }
         Some(Command::Bench { what: BenchKind::Api { json } }) => {
             print_figures(&crate::bench::api_figures(), json, out)
+        }
+        Some(Command::Bench { what: BenchKind::Viewers { json, viewers, epochs, rounds } }) => {
+            anyhow::ensure!(
+                viewers > 0 && epochs > 0 && rounds > 0,
+                "--viewers, --epochs and --rounds must be positive"
+            );
+            print_figures(&crate::bench::viewer_figures(viewers, epochs, rounds)?, json, out)
         }
         Some(Command::Bench { what: BenchKind::Model { json } }) => {
             print_figures(&crate::bench::model_figures(&crate::bench::device()), json, out)

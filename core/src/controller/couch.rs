@@ -133,7 +133,7 @@ impl Controller for CouchOracle {
         }
         let o = &obs.obs;
         let pos = to_cell([o[0], o[1]]);
-        let th = o[2].atan2(o[3]);
+        let th = libm::atan2f(o[2], o[3]);
         let legs = [o[3], o[2]];
         let centre = [pos[0] - cfg.thickness * legs[0], pos[1] - cfg.thickness * legs[1]];
         let v = self.last_pos.map_or([0.0; 2], |p| [(pos[0] - p[0]) / cfg.dt, (pos[1] - p[1]) / cfg.dt]);
@@ -167,7 +167,7 @@ impl Controller for CouchOracle {
                 Some(s) if self.turn_round && (in_chamber || self.turning.is_some()) => s,
                 _ => side_now,
             };
-            heading = t[1].atan2(t[0]) + side * std::f32::consts::FRAC_PI_2;
+            heading = libm::atan2f(t[1], t[0]) + side * std::f32::consts::FRAC_PI_2;
             flipping = side != side_now;
             flip_coming = coming.is_some_and(|s| s != side_now);
         }

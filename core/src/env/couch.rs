@@ -278,7 +278,7 @@ impl CouchMoving {
     pub fn position(&self) -> [f32; 2] {
         let ([x, y], th) = self.pose();
         let t = self.cfg.thickness;
-        to_world([x + t * th.cos(), y + t * th.sin()])
+        to_world([x + t * libm::cosf(th), y + t * libm::sinf(th)])
     }
 
     /// The chamber the couch last passed through, if any.
@@ -318,7 +318,9 @@ impl CouchMoving {
         let (_, th) = self.pose();
         let c = to_cell(p);
         let (cx, cy) = (c[0].round() as i32, c[1].round() as i32);
-        let mut obs = vec![p[0], p[1], th.sin(), th.cos()];
+        // The portable libm throughout: the platform's sinf/cosf/atan2f may differ by an ulp
+        // between native and wasm, and observations enter the rollout digest.
+        let mut obs = vec![p[0], p[1], libm::sinf(th), libm::cosf(th)];
         for dy in -1..=1 {
             for dx in -1..=1 {
                 obs.push(self.maze.is_wall(cx + dx, cy + dy) as i32 as f32);
@@ -337,8 +339,8 @@ impl CouchMoving {
         }
         let want = self.maze.dirs[k + 1];
         let (_, th) = self.pose();
-        let d = ((th.cos() - want[0] as f32).powi(2) + (th.sin() - want[1] as f32).powi(2)).sqrt();
-        if d.tanh() > 0.93 { -1.0 } else { 0.0 }
+        let d = ((libm::cosf(th) - want[0] as f32).powi(2) + (libm::sinf(th) - want[1] as f32).powi(2)).sqrt();
+        if libm::tanhf(d) > 0.93 { -1.0 } else { 0.0 }
     }
 
     /// Resets to an explicit maze, with the couch at the start along the first walk.
@@ -351,7 +353,7 @@ impl CouchMoving {
         let s = self.maze.start();
         // Long axis along the first walk; the legs on a random side (the dataset's random yaw sign).
         let legs = if flip { [d[1], -d[0]] } else { [-d[1], d[0]] };
-        let th = (legs[1] as f32).atan2(legs[0] as f32);
+        let th = libm::atan2f(legs[1] as f32, legs[0] as f32);
         let t = self.cfg.thickness;
         let centre = [s[0] as f32 - t * legs[0] as f32, s[1] as f32 - t * legs[1] as f32];
         let body = &mut self.world.bodies[self.couch];

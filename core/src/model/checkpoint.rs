@@ -58,7 +58,7 @@ pub struct Checkpoint {
 pub enum CheckpointError {
     /// Reading or writing the file failed.
     #[error("checkpoint I/O: {0}")]
-    Io(#[from] std::io::Error),
+    Io(std::io::Error),
     /// The file is larger than [`MAX_BYTES`].
     #[error("checkpoint is {size} bytes; at most {MAX_BYTES} are accepted")]
     TooLarge {
@@ -83,6 +83,13 @@ pub enum CheckpointError {
     /// A weight is NaN or infinite.
     #[error("checkpoint tensor `{0}` holds non-finite values")]
     NonFinite(String),
+}
+
+// The message carries the cause, so a `{:#}` chain must not print it again as a source.
+impl From<std::io::Error> for CheckpointError {
+    fn from(e: std::io::Error) -> Self {
+        Self::Io(e)
+    }
 }
 
 impl Checkpoint {

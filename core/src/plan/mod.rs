@@ -190,7 +190,7 @@ pub fn arc_length_points(path: &[[f32; 2]], spacing: f32) -> Vec<[f32; 2]> {
 }
 
 fn dist2(a: [f32; 2], b: [f32; 2]) -> f32 {
-    (a[0] - b[0]).hypot(a[1] - b[1])
+    libm::hypotf(a[0] - b[0], a[1] - b[1])
 }
 
 /// Checks a list of points against a layout: non-empty, right dimension, finite, inside the world, bounded count.

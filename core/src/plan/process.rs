@@ -16,6 +16,10 @@ pub struct PlanConfig {
     pub max_len: usize,
 }
 
+/// Most states a resampled plan may hold: an ε so small that a plan would exceed it is refused
+/// before resampling allocates them.
+pub const MAX_RESAMPLED_POINTS: usize = 100_000;
+
 fn norm(a: &[f32], b: &[f32]) -> f32 {
     a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f32>().sqrt()
 }
@@ -72,6 +76,15 @@ impl ProcessedPlan {
             return Err(PlanError::Settings(format!(
                 "need max_len >= 2, epsilon > 0 and stride >= 1 (got {}, {}, {})",
                 cfg.max_len, cfg.epsilon, cfg.stride
+            )));
+        }
+        // Resampling emits about one state per ε of path, plus the corners.
+        let length: f64 = raw.windows(2).map(|w| norm(&w[0], &w[1]) as f64).sum();
+        let states = length / cfg.epsilon as f64 + raw.len() as f64;
+        if states > MAX_RESAMPLED_POINTS as f64 {
+            return Err(PlanError::Settings(format!(
+                "epsilon {} would resample this plan into about {states:.0} states (at most {MAX_RESAMPLED_POINTS}); use a larger epsilon",
+                cfg.epsilon
             )));
         }
         let mut epsilon = cfg.epsilon;
@@ -203,6 +216,18 @@ mod tests {
         let p = ProcessedPlan::new(&raw, &layout2(), &cfg).unwrap();
         assert!(p.tokens.len() <= 8 && p.epsilon > 0.1);
         assert_eq!(p.last(), &[8.0, 0.0]);
+    }
+
+    #[test]
+    fn a_tiny_epsilon_is_refused_before_resampling() {
+        // 1 m at ε = 1e-9 would be 10⁹ states (tens of GB).
+        let raw = vec![vec![0.0, 0.0], vec![1.0, 0.0]];
+        let cfg = PlanConfig { epsilon: 1e-9, stride: 3, max_len: 32 };
+        let err = ProcessedPlan::new(&raw, &layout2(), &cfg).unwrap_err();
+        assert!(matches!(&err, PlanError::Settings(m) if m.contains("at most 100000")), "{err}");
+        // The smallest ε the bound accepts for this plan still resamples.
+        let ok = PlanConfig { epsilon: 1.0 / (MAX_RESAMPLED_POINTS as f32 - 10.0), ..cfg };
+        assert!(ProcessedPlan::new(&raw, &layout2(), &ok).is_ok());
     }
 
     #[test]
