@@ -176,7 +176,7 @@ fn the_workbench_works_in_headless_chromium() {
 
     // Native references: the oracle's digest, a seed the checkpoint solves, and one it runs to the time limit.
     let mut env = TrajectoryEnv::new(task::make("box-pusher").unwrap(), TrajConfig::default());
-    let mut oracle = env.task().oracle();
+    let mut oracle = tr2_core::controller::oracle(env.task());
     let oracle_seed = 7;
     let oracle = run_episode(&mut env, oracle.as_mut(), oracle_seed, &EpisodeOptions::default()).unwrap();
     let episodes = policy_episodes();

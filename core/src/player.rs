@@ -86,7 +86,7 @@ impl Player {
     pub fn new(task_id: &str, seed: u64, traj: TrajConfig) -> Result<Self, RolloutError> {
         let mut env = TrajectoryEnv::new(task::make(task_id)?, TrajConfig { early_success: true, ..traj });
         let obs = env.reset(seed)?;
-        let controller = env.task().oracle();
+        let controller = crate::controller::oracle(env.task());
         let digest = EpisodeDigest::new(&obs.obs);
         Ok(Self {
             env,
@@ -266,7 +266,7 @@ mod tests {
             let mut p = Player::new("box-pusher", seed, TrajConfig::default()).unwrap();
             p.step(300).unwrap();
             let mut env = TrajectoryEnv::new(task::make("box-pusher").unwrap(), TrajConfig::default());
-            let mut oracle = env.task().oracle();
+            let mut oracle = crate::controller::oracle(env.task());
             let report = run_episode(&mut env, oracle.as_mut(), seed, &EpisodeOptions::default()).unwrap();
             assert_eq!(p.digest(), report.digest);
             assert_eq!(p.actions().len(), report.steps);

@@ -390,9 +390,11 @@ mod tests {
     use crate::controller::RandomController;
 
     fn oracle_eval(task_id: &str, n: usize) -> EvalReport {
-        evaluate(task_id, &TrajConfig::default(), n, 0, &EpisodeOptions::default(), &|env| env.task().oracle())
-            .unwrap()
-            .0
+        evaluate(task_id, &TrajConfig::default(), n, 0, &EpisodeOptions::default(), &|env| {
+            crate::controller::oracle(env.task())
+        })
+        .unwrap()
+        .0
     }
 
     #[test]
@@ -404,7 +406,9 @@ mod tests {
     #[test]
     fn the_oracle_solves_box_pusher_on_the_reference_dynamics() {
         let opts = EpisodeOptions { dynamics: Some(Dynamics::Physx), ..Default::default() };
-        let (r, _) = evaluate("box-pusher", &TrajConfig::default(), 32, 0, &opts, &|env| env.task().oracle()).unwrap();
+        let (r, _) =
+            evaluate("box-pusher", &TrajConfig::default(), 32, 0, &opts, &|env| crate::controller::oracle(env.task()))
+                .unwrap();
         assert!(r.success_rate >= 0.8, "oracle success {}", r.success_rate);
     }
 
@@ -420,8 +424,10 @@ mod tests {
         let digests = |pool: Option<usize>| {
             let opts =
                 EpisodeOptions { pool: pool.map(|layouts| PoolSpec { layouts, variants: 0 }), ..Default::default() };
-            let (_, eps) =
-                evaluate("box-pusher", &TrajConfig::default(), 12, 0, &opts, &|env| env.task().oracle()).unwrap();
+            let (_, eps) = evaluate("box-pusher", &TrajConfig::default(), 12, 0, &opts, &|env| {
+                crate::controller::oracle(env.task())
+            })
+            .unwrap();
             eps.into_iter().map(|e| e.digest).collect::<std::collections::HashSet<_>>().len()
         };
         assert!(digests(Some(1)) <= 4);
@@ -446,7 +452,7 @@ mod tests {
     fn episodes_are_reproducible() {
         let run = || {
             let mut env = TrajectoryEnv::new(task::make("box-pusher").unwrap(), TrajConfig::default());
-            let mut c = env.task().oracle();
+            let mut c = crate::controller::oracle(env.task());
             run_episode(&mut env, c.as_mut(), 7, &EpisodeOptions::default()).unwrap()
         };
         assert_eq!(run(), run());

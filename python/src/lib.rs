@@ -399,7 +399,7 @@ fn oracle_episode(task: &str, seed: u64) -> PyResult<(bool, usize)> {
         tr2_core::task::make(task).map_err(value_err)?,
         TrajConfig { early_success: true, ..TrajConfig::default() },
     );
-    let mut oracle: Box<dyn Controller> = env.task().oracle();
+    let mut oracle: Box<dyn Controller> = tr2_core::controller::oracle(env.task());
     let r = tr2_core::rollout::run_episode(&mut env, oracle.as_mut(), seed, &Default::default()).map_err(value_err)?;
     Ok((r.success, r.steps))
 }

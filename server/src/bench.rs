@@ -47,19 +47,6 @@ pub fn env_steps_per_second(seconds: f64) -> Result<BTreeMap<String, f64>> {
     Ok(rates)
 }
 
-/// The burn device the server computes on: burn-flex unless only the ndarray backend is built.
-pub fn device() -> tr2_core::burn::tensor::Device {
-    #[cfg(feature = "flex")]
-    {
-        tr2_core::burn::tensor::Device::flex()
-    }
-    #[cfg(all(feature = "ndarray", not(feature = "flex")))]
-    #[allow(deprecated)]
-    {
-        tr2_core::burn::tensor::Device::ndarray()
-    }
-}
-
 /// Median wall-clock milliseconds of `f` over `iters` runs, after `warmup` runs.
 fn median_ms(warmup: usize, iters: usize, mut f: impl FnMut()) -> f64 {
     for _ in 0..warmup {

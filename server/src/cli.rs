@@ -305,14 +305,14 @@ enum ControllerKind {
 
 fn make_controller(kind: ControllerKind, env: &TrajectoryEnv, seed: u64) -> Box<dyn Controller> {
     match kind {
-        ControllerKind::Oracle | ControllerKind::Policy => env.task().oracle(),
+        ControllerKind::Oracle | ControllerKind::Policy => tr2_core::controller::oracle(env.task()),
         ControllerKind::Random => Box::new(RandomController::new(seed)),
     }
 }
 
 /// Loads a checkpoint and checks it against the task it will run on.
 fn load_policy(path: &Path, task_id: &str) -> Result<Checkpoint> {
-    let ck = Checkpoint::load(path, &crate::bench::device()).with_context(|| format!("loading {}", path.display()))?;
+    let ck = Checkpoint::load(path, &crate::device()).with_context(|| format!("loading {}", path.display()))?;
     ck.check_task(task::make(task_id)?.as_ref())?;
     Ok(ck)
 }
@@ -447,10 +447,10 @@ where
             print_figures(&crate::bench::viewer_figures(viewers, epochs, rounds)?, json, out)
         }
         Some(Command::Bench { what: BenchKind::Model { json } }) => {
-            print_figures(&crate::bench::model_figures(&crate::bench::device()), json, out)
+            print_figures(&crate::bench::model_figures(&crate::device()), json, out)
         }
         Some(Command::Bench { what: BenchKind::Train { json } }) => {
-            print_figures(&crate::bench::train_figures(&crate::bench::device())?, json, out)
+            print_figures(&crate::bench::train_figures(&crate::device())?, json, out)
         }
     }
 }
@@ -545,7 +545,7 @@ fn rollout_one(
             let opts = args.options_for(&ck)?;
             let m = ck.header.model.clone();
             let env = TrajectoryEnv::new(task::make(task_id)?, TrajConfig::for_policy(&m));
-            let policy: Box<dyn Controller> = Box::new(PolicyController::new(ck.net, m, &crate::bench::device()));
+            let policy: Box<dyn Controller> = Box::new(PolicyController::new(ck.net, m, &crate::device()));
             (env, policy, path.display().to_string(), opts)
         }
         None => {
@@ -607,7 +607,7 @@ fn intervention_table(
     json: bool,
     out: &mut dyn Write,
 ) -> Result<()> {
-    let device = crate::bench::device();
+    let device = crate::device();
     let policy = checkpoint.map(|p| load_policy(p, task_id)).transpose()?;
     let traj = match &policy {
         Some(ck) => TrajConfig::for_policy(&ck.header.model),
@@ -669,7 +669,7 @@ fn eval_checkpoints(
     json: bool,
     out: &mut dyn Write,
 ) -> Result<()> {
-    let device = crate::bench::device();
+    let device = crate::device();
     let mut reports = Vec::new();
     for file in checkpoint_files(path)? {
         let ck = load_policy(&file, task_id)?;

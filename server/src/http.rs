@@ -3,7 +3,7 @@
 //! every error is JSON with a 4xx code and a message.
 
 use std::net::SocketAddr;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -25,66 +25,11 @@ use tr2_core::rollout::RolloutError;
 use tr2_core::task;
 use tr2_core::traj_env::{TrajConfig, TrajectoryEnv};
 
-use crate::jobs::{JobInfo, JobSpec, Jobs, valid_id};
+pub use crate::jobs::resolve_inside;
+use crate::jobs::{JobInfo, JobSpec, valid_id};
 use crate::registry::{self, Registry};
-
-/// Largest request body accepted.
-pub const MAX_BODY: usize = 1 << 20;
-
-/// What the handlers share.
-#[derive(Clone)]
-pub struct AppState {
-    /// The UI's files (`static/`); shipped checkpoints live in its `models/` folder.
-    pub static_dir: PathBuf,
-    /// The generated wasm player and its JS glue, served at `/pkg`.
-    pub pkg_dir: Option<PathBuf>,
-    /// Training and eval jobs (their runs live in the runs folder).
-    pub jobs: Arc<Jobs>,
-    /// Host names answered besides localhost, 127.0.0.1 and [::1] (`--allow-host`, the bound address).
-    pub allowed_hosts: Vec<String>,
-}
-
-impl AppState {
-    /// State for the UI in `static_dir`, runs in `runs_dir`, presets from `server/configs`.
-    pub fn new(static_dir: PathBuf, runs_dir: PathBuf, pkg_dir: Option<PathBuf>) -> Self {
-        let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs");
-        let jobs = Arc::new(Jobs::new(runs_dir, configs, static_dir.join("models")));
-        Self { static_dir, pkg_dir, jobs, allowed_hosts: Vec::new() }
-    }
-}
-
-/// An error answered as `{"error": message}` with its status code.
-#[derive(Debug)]
-pub struct ApiError(pub StatusCode, pub String);
-
-impl ApiError {
-    fn bad(msg: impl ToString) -> Self {
-        Self(StatusCode::BAD_REQUEST, msg.to_string())
-    }
-    fn not_found(msg: impl ToString) -> Self {
-        Self(StatusCode::NOT_FOUND, msg.to_string())
-    }
-}
-
-impl From<task::TaskError> for ApiError {
-    /// An unknown task id is a missing resource; a malformed custom layout is bad content.
-    fn from(e: task::TaskError) -> Self {
-        match e {
-            task::TaskError::Unknown { .. } => Self::not_found(e),
-            task::TaskError::Layout(_) | task::TaskError::Dynamics { .. } => {
-                Self(StatusCode::UNPROCESSABLE_ENTITY, e.to_string())
-            }
-        }
-    }
-}
-
-impl IntoResponse for ApiError {
-    fn into_response(self) -> Response {
-        (self.0, Json(json!({ "error": self.1 }))).into_response()
-    }
-}
-
-type ApiResult<T> = Result<T, ApiError>;
+use crate::state::ApiResult;
+pub use crate::state::{ApiError, AppState, MAX_BODY, host_allowed};
 
 /// The router, with the API under `/api` and the UI's files at `/`.
 pub fn app(state: AppState) -> Router {
@@ -124,18 +69,6 @@ pub fn app(state: AppState) -> Router {
         .layer(DefaultBodyLimit::max(MAX_BODY))
         .layer(TimeoutLayer::with_status_code(StatusCode::REQUEST_TIMEOUT, Duration::from_secs(30)))
         .with_state(Arc::new(state))
-}
-
-/// Whether a `Host` header names this server: localhost, 127.0.0.1, [::1] or an allowed host,
-/// with any port. Refusing every other name stops a web page from reaching the workbench through
-/// a DNS name rebound to 127.0.0.1.
-pub fn host_allowed(host: &str, extra: &[String]) -> bool {
-    let host = host.trim().to_ascii_lowercase();
-    let name = match host.strip_prefix('[') {
-        Some(rest) => rest.split(']').next().unwrap_or_default().to_string(),
-        None => host.rsplit_once(':').map_or(host.as_str(), |(name, _)| name).to_string(),
-    };
-    ["localhost", "127.0.0.1", "::1"].contains(&name.as_str()) || extra.iter().any(|e| e.eq_ignore_ascii_case(&name))
 }
 
 async fn tasks() -> ApiResult<Json<Value>> {
@@ -244,7 +177,7 @@ async fn rollout(
         let mut traj = TrajConfig::default();
         let policy = match &checkpoint {
             Some(path) => {
-                let ck = Checkpoint::load(path, &crate::bench::device()).map_err(|e| unprocessable(&e))?;
+                let ck = Checkpoint::load(path, &crate::device()).map_err(|e| unprocessable(&e))?;
                 let t = task::make(&req.task)?;
                 ck.check_task(t.as_ref()).map_err(|e| unprocessable(&e))?;
                 traj = TrajConfig::for_policy(&ck.header.model);
@@ -258,7 +191,7 @@ async fn rollout(
         })?;
         if let Some(ck) = policy {
             let m = ck.header.model.clone();
-            player.set_controller(Box::new(PolicyController::new(ck.net, m, &crate::bench::device())));
+            player.set_controller(Box::new(PolicyController::new(ck.net, m, &crate::device())));
         }
         let first = match &req.sketch {
             Some(points) => {
@@ -339,19 +272,6 @@ async fn checkpoints(State(state): State<Arc<AppState>>) -> ApiResult<Json<Value
     .await
     .map_err(internal)?;
     Ok(Json(Value::Array(rows)))
-}
-
-/// Resolves a checkpoint name inside `root`, refusing anything that would leave it.
-pub fn resolve_inside(root: &Path, name: &str) -> Option<PathBuf> {
-    let safe = !name.is_empty()
-        && name.len() <= 256
-        && name.split('/').all(|part| !part.is_empty() && part != "." && part != "..")
-        && name.chars().all(|c| c.is_ascii_alphanumeric() || "-_./".contains(c));
-    if !safe || !name.ends_with(".safetensors") {
-        return None;
-    }
-    let path = root.join(name).canonicalize().ok()?;
-    path.starts_with(root.canonicalize().ok()?).then_some(path)
 }
 
 async fn checkpoint_bytes(State(state): State<Arc<AppState>>, UrlPath(name): UrlPath<String>) -> ApiResult<Response> {

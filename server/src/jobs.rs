@@ -472,7 +472,7 @@ impl Jobs {
         let policy = if checkpoint == "oracle" {
             None
         } else {
-            let device = crate::bench::device();
+            let device = crate::device();
             let ck = Checkpoint::load(&self.checkpoint_path(checkpoint)?, &device)?;
             ck.check_task(tr2_core::task::make(task)?.as_ref())?;
             Some((ck, device))
@@ -480,7 +480,7 @@ impl Jobs {
         let (traj, make): (TrajConfig, Box<Controllers>) = match &policy {
             None => (
                 TrajConfig { early_success: true, ..TrajConfig::default() },
-                Box::new(|env: &tr2_core::traj_env::TrajectoryEnv| env.task().oracle()),
+                Box::new(|env: &tr2_core::traj_env::TrajectoryEnv| tr2_core::controller::oracle(env.task())),
             ),
             Some((ck, device)) => {
                 let m = ck.header.model.clone();
@@ -517,14 +517,27 @@ impl Jobs {
     /// Resolves a checkpoint name: `runs/<job>/<file>.safetensors` in the runs folder, else a shipped one.
     pub fn checkpoint_path(&self, name: &str) -> Result<PathBuf> {
         let found = match name.strip_prefix("runs/") {
-            Some(rest) => crate::http::resolve_inside(&self.runs_dir, rest),
-            None => crate::http::resolve_inside(&self.models_dir, name),
+            Some(rest) => resolve_inside(&self.runs_dir, rest),
+            None => resolve_inside(&self.models_dir, name),
         };
         found.with_context(|| format!("no checkpoint `{name}`"))
     }
 }
 
 /// A job id is what `start` makes: letters, digits and dashes.
+/// Resolves a checkpoint name inside `root`, refusing anything that would leave it.
+pub fn resolve_inside(root: &Path, name: &str) -> Option<PathBuf> {
+    let safe = !name.is_empty()
+        && name.len() <= 256
+        && name.split('/').all(|part| !part.is_empty() && part != "." && part != "..")
+        && name.chars().all(|c| c.is_ascii_alphanumeric() || "-_./".contains(c));
+    if !safe || !name.ends_with(".safetensors") {
+        return None;
+    }
+    let path = root.join(name).canonicalize().ok()?;
+    path.starts_with(root.canonicalize().ok()?).then_some(path)
+}
+
 pub fn valid_id(id: &str) -> bool {
     !id.is_empty() && id.len() <= 128 && id.chars().all(|c| c.is_ascii_alphanumeric() || c == '-')
 }
@@ -543,7 +556,7 @@ fn read_job(dir: &Path) -> Option<JobInfo> {
 /// One deterministic episode of the epoch's policy on a fixed seed, for the live view.
 fn live_rollout(id: &str, epoch: usize, ck: &Checkpoint) -> Option<JobEvent> {
     let m = ck.header.model.clone();
-    let device = crate::bench::device();
+    let device = crate::device();
     let mut player = Player::new(&ck.header.task, 0, TrajConfig::for_policy(&m)).ok()?;
     player.set_controller(Box::new(PolicyController::new(ck.net.clone(), m, &device)));
     let first = player.frame();

@@ -116,8 +116,8 @@ impl Registry {
         }
         for m in &self.models {
             let file = models_dir.join(&m.path);
-            let ck = Checkpoint::load(&file, &crate::bench::device())
-                .with_context(|| format!("loading {}", file.display()))?;
+            let ck =
+                Checkpoint::load(&file, &crate::device()).with_context(|| format!("loading {}", file.display()))?;
             ck.check_task(task::make(&m.task)?.as_ref()).with_context(|| format!("{} on {}", m.path, m.task))?;
             if ck.header.model.model.name() != m.model {
                 bail!("{} is a {} checkpoint, registered as {}", m.path, ck.header.model.model.name(), m.model);

@@ -105,7 +105,7 @@ fn measure(
     seed: u64,
     log: &mut dyn std::io::Write,
 ) -> Result<Vec<Measured>> {
-    let device = crate::bench::device();
+    let device = crate::device();
     let file = models_dir.join(&m.path);
     let ck = Checkpoint::load(&file, &device).with_context(|| format!("loading {}", file.display()))?;
     let dynamics: Dynamics = ck.header.dynamics.parse().map_err(anyhow::Error::msg)?;

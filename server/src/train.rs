@@ -180,7 +180,7 @@ pub type OnEpoch<'a> = &'a mut dyn FnMut(&EpochMetrics, &Checkpoint);
 /// Runs (or resumes) a training run until `ppo.epochs`, `max_epochs` more epochs, or `stop` (Ctrl-C, a cancelled job).
 pub fn train(args: &TrainArgs, out: &mut dyn Write, stop: Arc<AtomicBool>, on_epoch: OnEpoch) -> Result<()> {
     let dir = &args.run_dir;
-    let device = crate::bench::device();
+    let device = crate::device();
     let (mut trainer, mut best) = if args.resume {
         let cfg_path = dir.join("config.toml");
         let cfg = load_config(&cfg_path, &args.overrides, None)?;
@@ -417,7 +417,7 @@ mod tests {
     fn a_save_cut_short_resumes_from_one_consistent_epoch() {
         let cfg =
             load_config(&Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/box-pusher-gc.toml"), &[], None).unwrap();
-        let trainer = Trainer::new(cfg, &crate::bench::device()).unwrap();
+        let trainer = Trainer::new(cfg, &crate::device()).unwrap();
         let bytes = |epoch: u64| trainer.checkpoint(serde_json::json!({"epoch": epoch})).unwrap().to_bytes().unwrap();
         let dir = std::env::temp_dir().join(format!("tr2-recover-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();

@@ -14,8 +14,8 @@ use serde::Deserialize;
 use serde_json::json;
 use tokio::sync::broadcast::error::RecvError;
 
-use crate::http::{ApiError, AppState, MAX_BODY};
 use crate::jobs::Jobs;
+use crate::state::{ApiError, AppState, MAX_BODY};
 
 /// What a client may send.
 #[derive(Debug, Deserialize)]
@@ -37,7 +37,7 @@ fn origin_allowed(headers: &HeaderMap, allowed: &[String]) -> bool {
     let Some(origin) = headers.get(header::ORIGIN) else { return true };
     let host = headers.get(header::HOST).and_then(|h| h.to_str().ok());
     let authority = origin.to_str().ok().and_then(|o| o.strip_prefix("http://").or_else(|| o.strip_prefix("https://")));
-    matches!((authority, host), (Some(a), Some(h)) if a == h && crate::http::host_allowed(a, allowed))
+    matches!((authority, host), (Some(a), Some(h)) if a == h && crate::state::host_allowed(a, allowed))
 }
 
 /// Upgrades same-origin requests from allowed origins (403 otherwise), with messages capped at 1 MiB.

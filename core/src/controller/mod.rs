@@ -8,11 +8,12 @@ mod stack;
 
 pub use box_pusher::BoxPusherOracle;
 pub use couch::CouchOracle;
-pub use policy::PolicyController;
+pub use policy::{Inputs, PolicyController, gather_inputs, step_input};
 pub use stack::StackOracle;
 
 use rand::RngExt;
 
+use crate::task::{BoxPusherTask, CouchTask, StackTask, TaskEnv};
 use crate::traj_env::{TrajObs, TrajectoryEnv};
 
 /// Anything that picks an action from the trajectory env's view.
@@ -34,6 +35,22 @@ pub struct Attention {
     pub weights: Vec<Vec<Vec<f32>>>,
     /// How many of the leading tokens are plan tokens.
     pub plan_tokens: usize,
+}
+
+/// The scripted oracle of `task`'s family. The pairing lives here, above both layers, so that
+/// tasks never import controllers (ARCHITECTURE.md). Every built-in task has one; a task type
+/// added without one here is a programming error, which the registry test catches.
+pub fn oracle(task: &dyn TaskEnv) -> Box<dyn Controller> {
+    let any = task.as_any();
+    if any.is::<BoxPusherTask>() {
+        Box::new(BoxPusherOracle::default())
+    } else if any.is::<CouchTask>() {
+        Box::new(CouchOracle::default())
+    } else if any.is::<StackTask>() {
+        Box::new(StackOracle)
+    } else {
+        panic!("no oracle is paired with task `{}` (controller::oracle)", task.info().id)
+    }
 }
 
 /// Uniformly random actions: the bar any learner must clear.

@@ -4,9 +4,41 @@
 use burn::tensor::Device;
 
 use super::{Attention, Controller};
-use crate::model::{ActorCritic, ModelConfig, PlanBatch, PolicyCache};
-use crate::ppo::{gather_inputs, step_input};
+use crate::model::policy::{StepInput, tensor2};
+use crate::model::{ActorCritic, Arch, FrameBatch, ModelConfig, PlanBatch, PolicyCache};
 use crate::traj_env::{TrajObs, TrajectoryEnv};
+
+/// Policy inputs of a set of envs, as plain vectors.
+pub struct Inputs {
+    /// `[N, k·F]` frames.
+    pub frames: Vec<f32>,
+    /// `[N, k]` frame masks.
+    pub mask: Vec<bool>,
+    /// `[N, flat_dim]` GC/SGC input.
+    pub flat: Vec<f32>,
+}
+
+/// Gathers the policy inputs of `envs` with their current observations.
+pub fn gather_inputs(arch: Arch, envs: &[TrajectoryEnv], obs: &[TrajObs]) -> Inputs {
+    let mut inp = Inputs { frames: Vec::new(), mask: Vec::new(), flat: Vec::new() };
+    for (env, o) in envs.iter().zip(obs) {
+        inp.frames.extend_from_slice(&o.frames);
+        inp.mask.extend_from_slice(&o.frame_mask);
+        match arch {
+            Arch::Gc => inp.flat.extend(env.gc_input()),
+            Arch::Sgc => inp.flat.extend(env.sgc_input()),
+            _ => {}
+        }
+    }
+    inp
+}
+
+/// Builds the model's step input for `n` samples.
+pub fn step_input(cfg: &ModelConfig, inp: Inputs, plan_of: Vec<usize>, device: &Device) -> StepInput {
+    let n = plan_of.len();
+    let flat = (!inp.flat.is_empty()).then(|| tensor2(inp.flat, n, cfg.flat_dim, device));
+    StepInput { frames: FrameBatch::new(inp.frames, inp.mask, plan_of, cfg.k, device), flat }
+}
 
 /// Runs an [`ActorCritic`] on one env.
 pub struct PolicyController {
@@ -43,7 +75,7 @@ impl PolicyController {
             self.raw_cache = Some((tokens.to_vec(), cache));
         }
         let (_, cache) = self.raw_cache.as_ref().expect("cache was just built");
-        let inp = crate::ppo::Inputs { frames, mask: frame_mask, flat };
+        let inp = Inputs { frames, mask: frame_mask, flat };
         self.net
             .forward(cache, &step_input(&self.cfg, inp, vec![0], &self.device), false)
             .mean

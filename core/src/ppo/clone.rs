@@ -16,8 +16,9 @@ use rand::RngExt;
 use rand::seq::SliceRandom;
 use serde::{Deserialize, Serialize};
 
-use super::{Buffer, Trainer, gather_inputs, host, oracle_label, prefill, step_input};
+use super::{Buffer, Trainer, host, oracle_label, prefill};
 use crate::controller::Controller;
+use crate::controller::{gather_inputs, step_input};
 use crate::rollout::TRAIN_SEED_BASE;
 use crate::task;
 use crate::traj_env::{PlaneAxes, TrajConfig, TrajectoryEnv};
@@ -190,7 +191,7 @@ impl Trainer {
         for &seed in seeds {
             let mut env = TrajectoryEnv::new(self.cfg.make_task()?, traj_cfg.clone());
             obs.push(env.reset(seed).map_err(|e| e.to_string())?);
-            oracles.push(env.task().oracle());
+            oracles.push(crate::controller::oracle(env.task()));
             envs.push(env);
         }
         let mut versions: Vec<u64> = obs.iter().map(|o| o.plan_version).collect();

@@ -21,10 +21,10 @@ use rand::seq::SliceRandom;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
-use crate::controller::Controller;
+use crate::controller::{Controller, Inputs, gather_inputs, step_input};
 use crate::model::checkpoint::{Checkpoint, CheckpointHeader, FORMAT_VERSION};
 use crate::model::policy::{StepInput, gaussian_log_prob_dims, tensor2};
-use crate::model::{ActorCritic, Arch, FrameBatch, ModelConfig, PlanBatch, PolicyCache};
+use crate::model::{ActorCritic, ModelConfig, PlanBatch, PolicyCache};
 use crate::plan::PlanFamily;
 use crate::rollout::{self, EpisodeOptions, EvalReport, Pool, RolloutError, TRAIN_SEED_BASE};
 use crate::task::{self, TaskError};
@@ -84,38 +84,6 @@ pub struct EpochMetrics {
     /// Seconds this epoch spent in the update.
     #[serde(default)]
     pub update_s: f64,
-}
-
-/// Policy inputs of a set of envs, as plain vectors.
-pub struct Inputs {
-    /// `[N, k·F]` frames.
-    pub frames: Vec<f32>,
-    /// `[N, k]` frame masks.
-    pub mask: Vec<bool>,
-    /// `[N, flat_dim]` GC/SGC input.
-    pub flat: Vec<f32>,
-}
-
-/// Gathers the policy inputs of `envs` with their current observations.
-pub fn gather_inputs(arch: Arch, envs: &[TrajectoryEnv], obs: &[TrajObs]) -> Inputs {
-    let mut inp = Inputs { frames: Vec::new(), mask: Vec::new(), flat: Vec::new() };
-    for (env, o) in envs.iter().zip(obs) {
-        inp.frames.extend_from_slice(&o.frames);
-        inp.mask.extend_from_slice(&o.frame_mask);
-        match arch {
-            Arch::Gc => inp.flat.extend(env.gc_input()),
-            Arch::Sgc => inp.flat.extend(env.sgc_input()),
-            _ => {}
-        }
-    }
-    inp
-}
-
-/// Builds the model's step input for `n` samples.
-pub fn step_input(cfg: &ModelConfig, inp: Inputs, plan_of: Vec<usize>, device: &Device) -> StepInput {
-    let n = plan_of.len();
-    let flat = (!inp.flat.is_empty()).then(|| tensor2(inp.flat, n, cfg.flat_dim, device));
-    StepInput { frames: FrameBatch::new(inp.frames, inp.mask, plan_of, cfg.k, device), flat }
 }
 
 fn host(t: Tensor<1>) -> Vec<f32> {
@@ -407,7 +375,7 @@ impl Trainer {
         // Guided runs label every state the policy visits; an oracle may keep per-episode state.
         let guided = p.bc_coef > 0.0;
         let mut oracles: Vec<Box<dyn Controller>> =
-            if guided { envs.iter().map(|e| e.task().oracle()).collect() } else { Vec::new() };
+            if guided { envs.iter().map(|e| crate::controller::oracle(e.task())).collect() } else { Vec::new() };
         // Every plan of the epoch gets an id; samples refer to their plan by it.
         let mut plans: Vec<Vec<Vec<f32>>> = envs.iter().map(|e| e.policy_tokens().to_vec()).collect();
         let mut plan_of_env: Vec<usize> = (0..p.n_envs).collect();
@@ -499,7 +467,7 @@ impl Trainer {
                     let st = self.episode_start(i, episodes[i], &mut starts);
                     obs[i] = envs[i].reset_drawn(st.seed, st.family, st.draw).map_err(|e| e.to_string())?;
                     if guided {
-                        oracles[i] = envs[i].task().oracle();
+                        oracles[i] = crate::controller::oracle(envs[i].task());
                     }
                     plans.push(envs[i].policy_tokens().to_vec());
                     plan_of_env[i] = plans.len() - 1;
@@ -799,6 +767,7 @@ pub fn value_loss(values: Tensor<1>, targets: Tensor<1>) -> Tensor<1> {
 mod tests {
     use super::*;
     use crate::controller::{Controller, PolicyController};
+    use crate::model::Arch;
     use crate::rollout::{EpisodeOptions, evaluate};
 
     /// A TR²-GPT2 run on box-pusher with these PPO settings.

@@ -3,7 +3,6 @@
 
 use serde::Serialize;
 
-use crate::controller::{BoxPusherOracle, Controller, CouchOracle};
 use crate::env::couch::{self, CouchConfig, CouchMoving};
 use crate::env::{BoxPusher, BoxPusherConfig, Dynamics, Env, EnvError, EnvSpec, Intervention, StepResult, TimeLimit};
 use crate::plan::{self, PlanConfig, PlanError, PlanFamily, StateLayout, box_pusher::AxisOrder};
@@ -65,8 +64,6 @@ pub trait TaskEnv: Env {
     fn scene_dynamic(&self) -> serde_json::Value {
         self.scene()
     }
-    /// A scripted controller that follows plans without learning.
-    fn oracle(&self) -> Box<dyn Controller>;
     /// Steps taken in the current episode.
     fn steps(&self) -> usize;
     /// Changes the episode length limit.
@@ -381,9 +378,6 @@ impl TaskEnv for BoxPusherTask {
             "obstacles": layout.obstacles,
         })
     }
-    fn oracle(&self) -> Box<dyn Controller> {
-        Box::new(BoxPusherOracle::default())
-    }
     fn steps(&self) -> usize {
         self.env.steps()
     }
@@ -503,9 +497,6 @@ impl TaskEnv for CouchTask {
             },
             "agent": e.position(),
         })
-    }
-    fn oracle(&self) -> Box<dyn Controller> {
-        Box::new(CouchOracle::default())
     }
     fn steps(&self) -> usize {
         self.env.steps()

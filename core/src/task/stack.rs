@@ -5,7 +5,6 @@
 use rand::RngExt;
 
 use super::{KnockTo, TaskEnv, TaskInfo};
-use crate::controller::{Controller, StackOracle};
 use crate::env::stack::{Stack, StackConfig, StackLayout, dist3};
 use crate::env::{Env, EnvError, EnvSpec, Intervention, StepResult, TimeLimit};
 use crate::plan::stack::{self as stack_plan, Heights, PYRAMID_RELEASE, TOWER_RELEASE};
@@ -449,9 +448,6 @@ impl TaskEnv for StackTask {
             "agent": e.hand(),
         })
     }
-    fn oracle(&self) -> Box<dyn Controller> {
-        Box::new(StackOracle)
-    }
     fn steps(&self) -> usize {
         self.env.steps()
     }
@@ -537,7 +533,7 @@ impl TaskEnv for StackTask {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::controller::Controller;
+    use crate::controller::{Controller, StackOracle};
     use crate::env::check::check_env;
     use crate::rollout::{EpisodeOptions, evaluate};
     use crate::task;
@@ -681,7 +677,8 @@ mod tests {
     fn oracle_rate(id: &str, episodes: usize) -> f64 {
         let traj = TrajConfig { early_success: true, ..Default::default() };
         let (report, _) =
-            evaluate(id, &traj, episodes, 0, &EpisodeOptions::default(), &|env| env.task().oracle()).unwrap();
+            evaluate(id, &traj, episodes, 0, &EpisodeOptions::default(), &|env| crate::controller::oracle(env.task()))
+                .unwrap();
         report.success_rate
     }
 
@@ -742,7 +739,7 @@ mod tests {
         assert!(replanned.success, "{replanned:?}");
         assert!(replanned.plans >= 3, "a new plan after each knock: {replanned:?}");
         let opts = EpisodeOptions { interventions: 1, ..Default::default() };
-        assert!(evaluate("box-pusher", &traj, 1, 0, &opts, &|env| env.task().oracle()).is_err());
+        assert!(evaluate("box-pusher", &traj, 1, 0, &opts, &|env| crate::controller::oracle(env.task())).is_err());
     }
 
     #[test]
@@ -793,7 +790,9 @@ mod tests {
             assert!(matches!(err, task::TaskError::Layout(_)), "{bad}: {err}");
         }
         let traj = TrajConfig { early_success: true, ..Default::default() };
-        let (r, _) = evaluate(id, &traj, 2, 0, &EpisodeOptions::default(), &|env| env.task().oracle()).unwrap();
+        let (r, _) =
+            evaluate(id, &traj, 2, 0, &EpisodeOptions::default(), &|env| crate::controller::oracle(env.task()))
+                .unwrap();
         assert_eq!(r.successes, 2, "the oracle builds a small arch (the top block rests 1 cm on each)");
     }
 
