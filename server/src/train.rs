@@ -46,19 +46,33 @@ pub fn load_config(path: &Path, overrides: &[String], seed: Option<u64>) -> Resu
 }
 
 fn set_path(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<()> {
+    if key.split('.').any(str::is_empty) {
+        bail!("empty key in `{key}`");
+    }
     let mut parts = key.split('.').peekable();
-    let mut t = table;
+    let mut t = &mut *table;
+    let mut added = false;
     while let Some(part) = parts.next() {
         if parts.peek().is_none() {
-            if !t.contains_key(part) {
+            added |= t.insert(part.to_string(), value).is_none();
+            break;
+        }
+        // Sections and fields left at their defaults are not serialized (e.g. `env.dynamics`).
+        let entry = t.entry(part.to_string()).or_insert_with(|| {
+            added = true;
+            toml::Value::Table(toml::Table::new())
+        });
+        t = entry.as_table_mut().with_context(|| format!("unknown key `{key}`"))?;
+    }
+    // A key the file did not spell out must be one the config type knows.
+    if added {
+        if let Err(e) = toml::Value::Table(table.clone()).try_into::<TrainConfig>() {
+            if e.to_string().contains("unknown field") {
                 bail!("unknown key `{key}`");
             }
-            t.insert(part.to_string(), value);
-            return Ok(());
         }
-        t = t.get_mut(part).and_then(|v| v.as_table_mut()).with_context(|| format!("unknown key `{key}`"))?;
     }
-    bail!("empty key")
+    Ok(())
 }
 
 /// The best values seen so far, for the `best_*` checkpoints.
@@ -473,6 +487,16 @@ mod tests {
         let o = vec!["ppo.lr=1e-4".to_string(), "ppo.epochs=7".into(), "model.timestep_embeddings=false".into()];
         let cfg = load_config(&config(), &o, Some(9)).unwrap();
         assert_eq!((cfg.ppo.lr, cfg.ppo.epochs, cfg.model.timestep_embeddings, cfg.seed), (1e-4, 7, false, 9));
+    }
+
+    #[test]
+    fn fields_and_sections_that_are_not_serialized_at_their_default_can_be_set() {
+        // `env` is left out of a config at its defaults, and `env.dynamics` at `rapier`.
+        let cfg = load_config(&config(), &["env.dynamics=\"physx\"".into()], None).unwrap();
+        assert_eq!(cfg.env.dynamics, tr2_core::env::Dynamics::Physx);
+        assert!(err(&["env.bogus=1"]).contains("unknown key `env.bogus`"));
+        assert!(err(&["nosuch.section=1"]).contains("unknown key `nosuch.section`"));
+        assert!(err(&["ppo..lr=1"]).contains("empty key"));
     }
 
     #[test]

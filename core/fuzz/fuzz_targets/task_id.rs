@@ -3,7 +3,6 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use tr2_core::env::Env;
 use tr2_core::task;
 
 fuzz_target!(|data: &[u8]| {

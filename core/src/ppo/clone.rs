@@ -16,7 +16,8 @@ use rand::RngExt;
 use rand::seq::SliceRandom;
 use serde::{Deserialize, Serialize};
 
-use super::{Buffer, Trainer, host, oracle_label, prefill};
+use super::collect::{Buffer, oracle_label, prefill};
+use super::{Trainer, host};
 use crate::controller::Controller;
 use crate::controller::{gather_inputs, step_input};
 use crate::rollout::TRAIN_SEED_BASE;
