@@ -65,12 +65,11 @@ fn set_path(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<()
         t = entry.as_table_mut().with_context(|| format!("unknown key `{key}`"))?;
     }
     // A key the file did not spell out must be one the config type knows.
-    if added {
-        if let Err(e) = toml::Value::Table(table.clone()).try_into::<TrainConfig>() {
-            if e.to_string().contains("unknown field") {
-                bail!("unknown key `{key}`");
-            }
-        }
+    if added
+        && let Err(e) = toml::Value::Table(table.clone()).try_into::<TrainConfig>()
+        && e.to_string().contains("unknown field")
+    {
+        bail!("unknown key `{key}`");
     }
     Ok(())
 }
