@@ -5,7 +5,8 @@
 use serde::Serialize;
 
 use crate::env::{EnvError, StepResult};
-use crate::plan::{PlanError, PlanTokens};
+use crate::plan::{PlanError, PlanFamily, PlanTokens};
+use crate::rollout::Pool;
 use crate::task::{self, TaskError};
 use crate::traj_env::{TrajConfig, TrajObs, TrajectoryEnv};
 
@@ -113,6 +114,7 @@ pub struct VecEnv {
     ended: Vec<bool>,
     episodes: Vec<u64>,
     seed: u64,
+    pool: Option<Pool>,
     layout: ObsLayout,
 }
 
@@ -147,6 +149,7 @@ impl VecEnv {
             ended: vec![false; n],
             episodes: vec![0; n],
             seed: 0,
+            pool: None,
             layout,
         })
     }
@@ -171,9 +174,27 @@ impl VecEnv {
         &self.envs
     }
 
+    /// Draws every later episode from a fixed training pool, as `env.train_pool` does for tr2's
+    /// own PPO: the episode's seed picks one (layout, plan variant) entry uniformly.
+    pub fn set_pool(&mut self, pool: Option<Pool>) {
+        self.pool = pool;
+    }
+
     /// The env seed of env `i`'s `episode`-th episode: consecutive seeds across the batch first.
     fn seed_of(&self, i: usize, episode: u64) -> u64 {
         self.seed.wrapping_add(i as u64).wrapping_add(episode.wrapping_mul(self.envs.len() as u64))
+    }
+
+    /// Resets env `i` for its `episode`-th episode: from its seed, or from the pool entry the seed picks.
+    fn reset_env(&mut self, i: usize, episode: u64) -> Result<TrajObs, VecEnvError> {
+        let s = self.seed_of(i, episode);
+        Ok(match &self.pool {
+            Some(pool) => {
+                let (seed, variant) = pool.eval_entry(s);
+                self.envs[i].reset_drawn(seed, PlanFamily::Heuristic, variant as u64)?
+            }
+            None => self.envs[i].reset(s)?,
+        })
     }
 
     /// Starts every env: env `i` from seed `seed + i`, later episodes from `seed + i + n·e`.
@@ -182,8 +203,7 @@ impl VecEnv {
         for i in 0..self.envs.len() {
             self.episodes[i] = 0;
             self.ended[i] = false;
-            let s = self.seed_of(i, 0);
-            self.obs[i] = Some(self.envs[i].reset(s)?);
+            self.obs[i] = Some(self.reset_env(i, 0)?);
         }
         Ok(self.gather())
     }
@@ -211,8 +231,7 @@ impl VecEnv {
         for (i, r) in results.into_iter().enumerate() {
             if ended[i] {
                 self.episodes[i] += 1;
-                let s = self.seed_of(i, self.episodes[i]);
-                self.obs[i] = Some(self.envs[i].reset(s)?);
+                self.obs[i] = Some(self.reset_env(i, self.episodes[i])?);
                 self.ended[i] = false;
                 continue;
             }
@@ -295,6 +314,28 @@ mod tests {
         assert!(err.to_string().starts_with("env 1:"), "{err}");
         assert!(matches!(VecEnv::new("box-pusher", 0, TrajConfig::default()), Err(VecEnvError::Size(0))));
         assert!(matches!(VecEnv::new("nope", 1, TrajConfig::default()), Err(VecEnvError::Task(_))));
+    }
+
+    /// With a pool, every episode starts from one of the pool's layouts with that entry's plan.
+    #[test]
+    fn a_pool_draws_every_episode_from_its_entries() {
+        let pool = Pool::new(2, 1, 4);
+        let start_of = |seed: u64, variant: usize| {
+            let mut e = TrajectoryEnv::new(task::make("box-pusher").unwrap(), TrajConfig::default());
+            e.reset_drawn(seed, PlanFamily::Heuristic, variant as u64).unwrap().obs
+        };
+        let entries: Vec<Vec<f32>> = (0..2).map(|j| start_of(pool.entry(j).0, pool.entry(j).1)).collect();
+        let mut v = VecEnv::new("box-pusher", 3, TrajConfig::default()).unwrap();
+        v.set_pool(Some(pool));
+        let mut seen = std::collections::BTreeSet::new();
+        for seed in 0..10 {
+            v.reset(seed).unwrap();
+            for env in v.envs() {
+                let j = entries.iter().position(|e| *e == env.task().observe()).expect("a pool layout");
+                seen.insert(j);
+            }
+        }
+        assert_eq!(seen.len(), 2, "both entries come up");
     }
 
     /// Each env of the batch runs exactly the episode a lone env runs from the same seed, and the

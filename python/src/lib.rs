@@ -54,14 +54,29 @@ fn obs_dict<'py>(py: Python<'py>, b: ObsBatch, l: &vec_env::ObsLayout, n: usize)
 #[pymethods]
 impl VecEnv {
     /// `num_envs` envs of `task`, with a window of `k` frames (`prev_action`: frames carry the
-    /// action taken from them, as Couch's GPT2 reads).
+    /// action taken from them, as Couch's GPT2 reads); `pool` > 0 draws every episode from that
+    /// many layouts × `pool_variants` plan variants (0: all the planner's), as `env.train_pool`.
     #[new]
-    #[pyo3(signature = (task, num_envs, k = 2, prev_action = false))]
-    fn new(task: &str, num_envs: usize, k: usize, prev_action: bool) -> PyResult<Self> {
+    #[pyo3(signature = (task, num_envs, k = 2, prev_action = false, pool = 0, pool_variants = 0))]
+    fn new(
+        task: &str,
+        num_envs: usize,
+        k: usize,
+        prev_action: bool,
+        pool: usize,
+        pool_variants: usize,
+    ) -> PyResult<Self> {
         if k == 0 {
             return Err(PyValueError::new_err("k must be at least 1"));
         }
-        let inner = vec_env::VecEnv::new(task, num_envs, traj_config(k, prev_action)).map_err(value_err)?;
+        if pool > tr2_core::ppo::MAX_TRAIN_POOL {
+            return Err(PyValueError::new_err(format!("pool must be at most {}", tr2_core::ppo::MAX_TRAIN_POOL)));
+        }
+        let mut inner = vec_env::VecEnv::new(task, num_envs, traj_config(k, prev_action)).map_err(value_err)?;
+        if pool > 0 {
+            let variants = tr2_core::task::make(task).map_err(value_err)?.info().plan_variants;
+            inner.set_pool(Some(tr2_core::rollout::Pool::new(pool, pool_variants, variants)));
+        }
         Ok(Self { inner: Mutex::new(inner) })
     }
 

@@ -103,6 +103,15 @@ def test_bad_input_raises_and_never_aborts():
         tr2.plan("box-pusher", 0, family="spiral")
 
 
+def test_a_training_pool_repeats_its_layouts():
+    # Two layouts, one plan each: every reset lands on one of them.
+    envs = tr2.make_vec("box-pusher", 4, controller_obs=["gc"], pool=2, pool_variants=1)
+    starts = {tuple(np.round(envs.reset(seed=s)[0]["gc"][i], 5)) for s in range(8) for i in range(4)}
+    assert len(starts) == 2
+    with pytest.raises(ValueError):
+        tr2.make_vec("box-pusher", 1, pool=1 << 40)
+
+
 def test_plans_come_as_arrays():
     p = tr2.plan("box-pusher", 3)
     assert p.dtype == np.float32 and p.ndim == 2 and p.shape[1] == 4

@@ -73,9 +73,13 @@ class TrajectoryVectorEnv(VectorEnv):
         controller_obs: Iterable[str] | None = None,
         k: int = 2,
         prev_action: bool = False,
+        pool: int = 0,
+        pool_variants: int = 0,
     ):
         self._keys = _check_keys(controller_obs)
-        self._native = _tr2.VecEnv(task, int(num_envs), k=k, prev_action=prev_action)
+        self._native = _tr2.VecEnv(
+            task, int(num_envs), k=k, prev_action=prev_action, pool=int(pool), pool_variants=int(pool_variants)
+        )
         self.layout: dict[str, int] = dict(self._native.layout())
         self.task = task
         self.num_envs = int(num_envs)
@@ -117,8 +121,18 @@ class TrajectoryEnv(gym.Env):
 
     metadata = {"render_modes": []}
 
-    def __init__(self, task: str, controller_obs: Iterable[str] | None = None, k: int = 2, prev_action: bool = False):
-        self._vec = TrajectoryVectorEnv(task, 1, controller_obs=controller_obs, k=k, prev_action=prev_action)
+    def __init__(
+        self,
+        task: str,
+        controller_obs: Iterable[str] | None = None,
+        k: int = 2,
+        prev_action: bool = False,
+        pool: int = 0,
+        pool_variants: int = 0,
+    ):
+        self._vec = TrajectoryVectorEnv(
+            task, 1, controller_obs=controller_obs, k=k, prev_action=prev_action, pool=pool, pool_variants=pool_variants
+        )
         self.layout = self._vec.layout
         self.task = task
         self.observation_space = self._vec.single_observation_space
@@ -161,17 +175,31 @@ def make_vec(
     controller_obs: Iterable[str] | None = None,
     k: int = 2,
     prev_action: bool = False,
+    pool: int = 0,
+    pool_variants: int = 0,
 ) -> TrajectoryVectorEnv:
     """A Gymnasium vector env of `num_envs` envs of `task` (next-step autoreset).
 
     `controller_obs` picks observation keys (default: all of OBS_KEYS); `k` and `prev_action` set
-    the frames window, and must match a tr2 policy's (`Policy.k`, `Policy.prev_action`)."""
-    return TrajectoryVectorEnv(task, num_envs, seed=seed, controller_obs=controller_obs, k=k, prev_action=prev_action)
+    the frames window, and must match a tr2 policy's (`Policy.k`, `Policy.prev_action`). `pool` > 0
+    trains on a fixed set of that many layouts × `pool_variants` plans (0: all; the reference's Box
+    Pusher set is 1000 × 4), each episode one entry drawn by its seed, as tr2's `env.train_pool`."""
+    return TrajectoryVectorEnv(
+        task, num_envs, seed=seed, controller_obs=controller_obs, k=k, prev_action=prev_action,
+        pool=pool, pool_variants=pool_variants,
+    )
 
 
-def make(task: str, controller_obs: Iterable[str] | None = None, k: int = 2, prev_action: bool = False) -> TrajectoryEnv:
-    """A single Gymnasium env of `task`."""
-    return TrajectoryEnv(task, controller_obs=controller_obs, k=k, prev_action=prev_action)
+def make(
+    task: str,
+    controller_obs: Iterable[str] | None = None,
+    k: int = 2,
+    prev_action: bool = False,
+    pool: int = 0,
+    pool_variants: int = 0,
+) -> TrajectoryEnv:
+    """A single Gymnasium env of `task` (`pool`, `pool_variants`: as `make_vec`)."""
+    return TrajectoryEnv(task, controller_obs=controller_obs, k=k, prev_action=prev_action, pool=pool, pool_variants=pool_variants)
 
 
 def plan(task: str, seed: int, sketch=None, family: str = "heuristic", draw: int | None = None) -> np.ndarray:
