@@ -439,3 +439,35 @@ fn bad_jobs_and_cross_origin_sockets_are_refused() {
         }
     }
 }
+
+#[test]
+fn an_oversized_checkpoint_is_refused_before_it_is_read() {
+    let runs = std::env::temp_dir().join(format!("tr2-http-big-{}", std::process::id()));
+    std::fs::create_dir_all(runs.join("big")).unwrap();
+    // A sparse 64 GiB file: reading it whole would exhaust memory before any size check.
+    let f = std::fs::File::create(runs.join("big/huge.safetensors")).unwrap();
+    f.set_len(64 << 30).unwrap();
+    let addr = start_with(runs.clone());
+    let (status, body) = get(addr, "/api/checkpoints/runs/big/huge.safetensors");
+    assert_eq!(status, 400, "{body}");
+    assert!(body.contains("too large"), "{body}");
+    let _ = std::fs::remove_dir_all(&runs);
+}
+
+#[test]
+fn the_checkpoint_listing_does_not_follow_link_loops() {
+    let runs = std::env::temp_dir().join(format!("tr2-http-loops-{}", std::process::id()));
+    std::fs::create_dir_all(runs.join("job")).unwrap();
+    std::fs::write(runs.join("job/latest.safetensors"), b"not a checkpoint").unwrap();
+    // Two loops: each level would double the walk if links were followed.
+    std::os::unix::fs::symlink(runs.join("job"), runs.join("job/again")).unwrap();
+    std::os::unix::fs::symlink(&runs, runs.join("job/up")).unwrap();
+    let addr = start_with(runs.clone());
+    let (status, rows) = get_json(addr, "/api/checkpoints");
+    assert_eq!(status, 200, "{rows}");
+    let ours: Vec<_> = rows.as_array().unwrap().iter().filter(|r| r["trained"] == true).collect();
+    assert_eq!(ours.len(), 1, "{ours:?}");
+    assert_eq!(ours[0]["name"], "runs/job/latest.safetensors");
+    assert!(ours[0]["error"].is_string(), "a broken file is listed with its error");
+    let _ = std::fs::remove_dir_all(&runs);
+}

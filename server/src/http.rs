@@ -210,14 +210,21 @@ async fn rollout(
     .map(Json)
 }
 
+/// Deepest folder level under the runs folder that the listing walks (a run's files sit at 1).
+const MAX_LIST_DEPTH: usize = 4;
+
 /// Every `.safetensors` under `dir`, by path, with what its header says (the weights are not read).
-fn list_checkpoints(dir: &Path, root: &Path, out: &mut Vec<Value>) {
+/// Symlinked folders are not followed, so a link loop cannot make the walk endless.
+fn list_checkpoints(dir: &Path, root: &Path, out: &mut Vec<Value>, depth: usize) {
     let Ok(entries) = std::fs::read_dir(dir) else { return };
-    let mut entries: Vec<_> = entries.filter_map(Result::ok).map(|e| e.path()).collect();
-    entries.sort();
-    for path in entries {
-        if path.is_dir() {
-            list_checkpoints(&path, root, out);
+    let mut entries: Vec<_> =
+        entries.filter_map(Result::ok).filter_map(|e| Some((e.path(), e.file_type().ok()?))).collect();
+    entries.sort_by(|a, b| a.0.cmp(&b.0));
+    for (path, kind) in entries {
+        if kind.is_dir() {
+            if depth < MAX_LIST_DEPTH {
+                list_checkpoints(&path, root, out, depth + 1);
+            }
         } else if path.extension().is_some_and(|x| x == "safetensors") {
             let name = path.strip_prefix(root).unwrap_or(&path).to_string_lossy().replace('\\', "/");
             out.push(match read_header_file(&path) {
@@ -233,7 +240,7 @@ fn list_checkpoints(dir: &Path, root: &Path, out: &mut Vec<Value>) {
 pub fn registered_checkpoints(dir: &Path) -> Vec<Value> {
     let Ok(reg) = Registry::load(dir) else {
         let mut rows = Vec::new();
-        list_checkpoints(dir, dir, &mut rows);
+        list_checkpoints(dir, dir, &mut rows, 0);
         return rows;
     };
     let mut models: Vec<&registry::Model> = reg.models.iter().collect();
@@ -261,7 +268,7 @@ async fn checkpoints(State(state): State<Arc<AppState>>) -> ApiResult<Json<Value
     let rows = tokio::task::spawn_blocking(move || {
         let mut rows = registered_checkpoints(&dir);
         let mut trained = Vec::new();
-        list_checkpoints(&runs, &runs, &mut trained);
+        list_checkpoints(&runs, &runs, &mut trained, 0);
         for mut row in trained {
             row["name"] = json!(format!("runs/{}", row["name"].as_str().unwrap_or_default()));
             row["trained"] = json!(true);
@@ -275,10 +282,19 @@ async fn checkpoints(State(state): State<Arc<AppState>>) -> ApiResult<Json<Value
 }
 
 async fn checkpoint_bytes(State(state): State<Arc<AppState>>, UrlPath(name): UrlPath<String>) -> ApiResult<Response> {
+    use tokio::io::AsyncReadExt;
     let path = state.jobs.checkpoint_path(&name).map_err(ApiError::not_found)?;
-    let bytes = tokio::fs::read(&path).await.map_err(|_| ApiError::not_found(format!("no checkpoint `{name}`")))?;
+    let missing = || ApiError::not_found(format!("no checkpoint `{name}`"));
+    let file = tokio::fs::File::open(&path).await.map_err(|_| missing())?;
+    let too_large = || ApiError::bad(format!("checkpoint too large (at most {MAX_BYTES} bytes)"));
+    // The size is checked before anything is read; `take` bounds a file that grows meanwhile.
+    if file.metadata().await.map_err(|_| missing())?.len() > MAX_BYTES as u64 {
+        return Err(too_large());
+    }
+    let mut bytes = Vec::new();
+    file.take(MAX_BYTES as u64 + 1).read_to_end(&mut bytes).await.map_err(|_| missing())?;
     if bytes.len() > MAX_BYTES {
-        return Err(ApiError::bad("checkpoint too large"));
+        return Err(too_large());
     }
     Ok(([(header::CONTENT_TYPE, "application/octet-stream")], bytes).into_response())
 }
