@@ -366,6 +366,20 @@ fn an_eval_job_reports_the_oracle_success_rate() {
     assert!(started.elapsed().as_secs() < 60, "the cancel took {:?}", started.elapsed());
     assert_eq!(info["status"], "cancelled", "{info}");
     assert!(info["result"].is_null(), "{info}");
+
+    // A custom layout's eval job gets a safe id that GET, metrics and DELETE accept, and the
+    // last seed of u64 wraps instead of overflowing.
+    let custom = "stack-custom:[[0.07,0.0,0.02],[0.07,0.0,0.06]]";
+    let spec = json!({"kind": "eval", "checkpoint": "oracle", "task": custom, "episodes": 2, "seed": u64::MAX});
+    let (status, job) = post(addr, "/api/jobs", &spec.to_string());
+    assert_eq!(status, 201, "{job}");
+    let id = job["id"].as_str().unwrap();
+    assert!(id.starts_with("eval-stack-custom-"), "{id}");
+    let info = wait_for_job(addr, id);
+    assert_eq!(info["status"], "done", "{info}");
+    assert_eq!(get_json(addr, &format!("/api/jobs/{id}/metrics")).0, 200);
+    // A finished job has nothing to cancel (409), but its id is accepted (not 400).
+    assert_eq!(delete(addr, &format!("/api/jobs/{id}")).0, 409);
 }
 
 #[test]

@@ -353,7 +353,7 @@ pub fn evaluate(
     let run = |i: u64| -> Result<EpisodeReport, RolloutError> {
         let mut env = TrajectoryEnv::new(task::make(task_id)?, traj.clone());
         let mut controller = make_controller(&env);
-        run_episode(&mut env, controller.as_mut(), seed + i, opts)
+        run_episode(&mut env, controller.as_mut(), seed.wrapping_add(i), opts)
     };
     #[cfg(feature = "parallel")]
     let reports: Result<Vec<_>, _> = {

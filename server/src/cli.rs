@@ -711,7 +711,7 @@ fn eval_checkpoints(
             reports.len(),
             100.0 * mean,
             100.0 * stderr,
-            seed + episodes as u64
+            seed.wrapping_add(episodes as u64)
         )?;
     }
     Ok(())
@@ -738,7 +738,7 @@ fn summary(who: &str, r: &rollout::EvalReport) -> String {
         r.successes,
         r.episodes,
         r.seed,
-        r.seed + r.episodes as u64,
+        r.seed.wrapping_add(r.episodes as u64),
         r.return_mean
     );
     if r.successes > 0 {

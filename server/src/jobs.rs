@@ -341,7 +341,10 @@ impl Jobs {
                 if checkpoint != "oracle" {
                     self.checkpoint_path(checkpoint)?;
                 }
-                format!("eval-{task}")
+                // A task id may carry a custom layout (`stack-custom:[…]`); ids keep its name only.
+                let family: String =
+                    task.chars().take_while(|c| c.is_ascii_alphanumeric() || *c == '-').take(48).collect();
+                format!("eval-{family}")
             }
         };
         let stamp = web_time::SystemTime::now().duration_since(web_time::UNIX_EPOCH).map_or(0, |d| d.as_secs());
@@ -500,7 +503,8 @@ impl Jobs {
                 return Ok(None);
             }
             let n = EVAL_CHUNK.min(episodes - done.len());
-            let (_, chunk) = rollout::evaluate(task, &traj, n, seed + done.len() as u64, &opts, make.as_ref())?;
+            let (_, chunk) =
+                rollout::evaluate(task, &traj, n, seed.wrapping_add(done.len() as u64), &opts, make.as_ref())?;
             done.extend(chunk);
         }
         Ok(Some(serde_json::to_value(rollout::EvalReport::from_episodes(task, seed, &done))?))

@@ -178,7 +178,7 @@ impl Trainer {
                 return Ok(None);
             }
             let n = VALIDATION_CHUNK.min(v.episodes - first);
-            let seed = v.seed + first as u64;
+            let seed = v.seed.wrapping_add(first as u64);
             episodes
                 .extend(rollout::evaluate_policy(&self.cfg.task, &net, &self.cfg.model, n, seed, &opts, &device)?.1);
         }
