@@ -190,16 +190,10 @@ def make_vec(
     )
 
 
-def make(
-    task: str,
-    controller_obs: Iterable[str] | None = None,
-    k: int = 2,
-    prev_action: bool = False,
-    pool: int = 0,
-    pool_variants: int = 0,
-) -> TrajectoryEnv:
-    """A single Gymnasium env of `task` (`pool`, `pool_variants`: as `make_vec`)."""
-    return TrajectoryEnv(task, controller_obs=controller_obs, k=k, prev_action=prev_action, pool=pool, pool_variants=pool_variants)
+def make(task: str, **options: Any) -> TrajectoryEnv:
+    """A single Gymnasium env of `task`; `options` as `make_vec`'s (`controller_obs`, `k`,
+    `prev_action`, `pool`, `pool_variants`)."""
+    return TrajectoryEnv(task, **options)
 
 
 def plan(task: str, seed: int, sketch=None, family: str = "heuristic", draw: int | None = None) -> np.ndarray:
