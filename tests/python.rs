@@ -57,6 +57,8 @@ fn the_python_package_builds_and_its_tests_pass() {
                 "numpy",
                 "gymnasium>=1.0",
                 "pytest",
+                // The viewer's smoke test (python/tests/test_viser.py) skips without it.
+                "viser",
             ]),
             "pip install of the build and test requirements",
         );
