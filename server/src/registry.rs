@@ -68,6 +68,39 @@ pub struct Model {
     /// check the reported seeds played no part.
     #[serde(default, skip_serializing_if = "String::is_empty")]
     pub chosen_by: String,
+    /// The same recipe trained from other seeds (records under `docs/experiments/`, no weights
+    /// shipped), for the mean ± s.e. over training seeds beside this one.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub other_seeds: Vec<SeedRun>,
+}
+
+/// One more training seed of a shipped model's recipe and what its checkpoint measured.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SeedRun {
+    /// The training seed.
+    pub seed: u64,
+    /// Its run's record (config, metrics, RESULTS.md), relative to the repository root.
+    pub record: String,
+    /// Its measured success rates, as [`Model::results`].
+    pub results: Vec<Measured>,
+}
+
+impl Model {
+    /// Mean and standard error over training seeds (this one and `other_seeds`) of the success on
+    /// `task` (unseen layouts, or the pool's), where more than one seed measured it.
+    pub fn over_seeds(&self, task: &str, pool: bool) -> Option<(usize, f64, f64)> {
+        let pick = |rs: &[Measured]| rs.iter().find(|r| r.task == task && r.pool == pool).map(|r| r.success_rate);
+        let rates: Vec<f64> =
+            pick(&self.results).into_iter().chain(self.other_seeds.iter().filter_map(|s| pick(&s.results))).collect();
+        let n = rates.len();
+        if n < 2 {
+            return None;
+        }
+        let mean = rates.iter().sum::<f64>() / n as f64;
+        let var = rates.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+        Some((n, mean, (var / n as f64).sqrt()))
+    }
 }
 
 /// The whole registry.

@@ -161,7 +161,7 @@ fn cell(r: Option<&Measured>) -> String {
 /// `docs/results.md`: per family, the paper's four columns, then one column per registered model.
 fn table(reg: &Registry) -> String {
     let mut md = String::from(
-        "# Results\n\nWritten by `tr2 report` from `static/models/index.json`; do not edit by hand. Ours: deterministic mean\naction, stop at first success, one training seed each, success % ± s.e. over the episodes and\nseeds each cell's model records (all from `tr2 eval --checkpoint static/models/<path> --task\n<task> --episodes <n> --seed <s>`). Paper: mean ± s.e. over 5 training seeds × 128 episodes.\n",
+        "# Results\n\nWritten by `tr2 report` from `static/models/index.json`; do not edit by hand. Ours: deterministic mean\naction, stop at first success, success % ± s.e. over the episodes of the shipped training seed\n(and, where a recipe was trained from more seeds, their mean ± s.e. over seeds); seeds each cell's model records (all from `tr2 eval --checkpoint static/models/<path> --task\n<task> --episodes <n> --seed <s>`). Paper: mean ± s.e. over 5 training seeds × 128 episodes.\n",
     );
     for (fam, tasks) in FAMILY_TASKS {
         let models: Vec<&Model> = reg.models.iter().filter(|m| family(&m.task) == fam).collect();
@@ -184,6 +184,9 @@ fn table(reg: &Registry) -> String {
                 let mut c = cell(fresh);
                 if let Some(p) = pool {
                     c += &format!(" (pool {})", cell(Some(p)));
+                }
+                if let Some((n, mean, se)) = m.over_seeds(task, false) {
+                    c += &format!("; {n} training seeds: {:.1} ± {:.1}", 100.0 * mean, 100.0 * se);
                 }
                 let _ = write!(md, " {c} |");
             }
@@ -278,6 +281,10 @@ mod tests {
                     .unwrap_or_else(|| panic!("no {task} row"));
                 // The paper's four columns and at least one of ours, each measured.
                 assert!(row.matches(" ± ").count() >= 5, "{row}");
+            }
+            if fam == "box-pusher" {
+                // GC from scratch ships seed 1332 (57.8%) and records seed 2586 (18.8%).
+                assert!(md.contains("2 training seeds: 38.3 ± 19.5"), "{md}");
             }
             let svg = std::fs::read_to_string(out.join("img").join(format!("{fam}-success.svg"))).unwrap();
             assert!(svg.contains("<polyline"), "{fam}: no curve drawn");
