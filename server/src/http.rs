@@ -17,7 +17,7 @@ use serde_json::{Value, json};
 use tower_http::services::ServeDir;
 use tower_http::timeout::TimeoutLayer;
 use tr2_core::controller::PolicyController;
-use tr2_core::model::checkpoint::{Checkpoint, MAX_BYTES, read_header_file};
+use tr2_core::model::checkpoint::{Checkpoint, CheckpointError, read_bytes, read_header_file};
 use tr2_core::plan::MAX_PLAN_POINTS;
 use tr2_core::player::Player;
 use tr2_core::ppo::EpochMetrics;
@@ -282,20 +282,12 @@ async fn checkpoints(State(state): State<Arc<AppState>>) -> ApiResult<Json<Value
 }
 
 async fn checkpoint_bytes(State(state): State<Arc<AppState>>, UrlPath(name): UrlPath<String>) -> ApiResult<Response> {
-    use tokio::io::AsyncReadExt;
     let path = state.jobs.checkpoint_path(&name).map_err(ApiError::not_found)?;
-    let missing = || ApiError::not_found(format!("no checkpoint `{name}`"));
-    let file = tokio::fs::File::open(&path).await.map_err(|_| missing())?;
-    let too_large = || ApiError::bad(format!("checkpoint too large (at most {MAX_BYTES} bytes)"));
-    // The size is checked before anything is read; `take` bounds a file that grows meanwhile.
-    if file.metadata().await.map_err(|_| missing())?.len() > MAX_BYTES as u64 {
-        return Err(too_large());
-    }
-    let mut bytes = Vec::new();
-    file.take(MAX_BYTES as u64 + 1).read_to_end(&mut bytes).await.map_err(|_| missing())?;
-    if bytes.len() > MAX_BYTES {
-        return Err(too_large());
-    }
+    let bytes =
+        tokio::task::spawn_blocking(move || read_bytes(&path)).await.map_err(internal)?.map_err(|e| match e {
+            CheckpointError::TooLarge { .. } => ApiError::bad(format!("checkpoint too large: {e}")),
+            _ => ApiError::not_found(format!("no checkpoint `{name}`")),
+        })?;
     Ok(([(header::CONTENT_TYPE, "application/octet-stream")], bytes).into_response())
 }
 

@@ -114,11 +114,7 @@ impl Checkpoint {
 
     /// Reads and fully validates a checkpoint file.
     pub fn load(path: &Path, device: &Device) -> Result<Self, CheckpointError> {
-        let size = std::fs::metadata(path)?.len();
-        if size > MAX_BYTES as u64 {
-            return Err(CheckpointError::TooLarge { size });
-        }
-        Self::from_bytes(&std::fs::read(path)?, device)
+        Self::from_bytes(&read_bytes(path)?, device)
     }
 
     /// Parses and fully validates checkpoint bytes (the browser fetches them).
@@ -191,6 +187,23 @@ fn read_header(bytes: &[u8]) -> Result<CheckpointHeader, CheckpointError> {
         .and_then(|m| m.get(HEADER_KEY))
         .ok_or_else(|| CheckpointError::Corrupt("no tr2 header in the metadata".into()))?;
     parse_header(text)
+}
+
+/// A checkpoint file's bytes, their contents not yet validated: its size is compared with [`MAX_BYTES`] before anything
+/// is read, and the read stops past the bound should the file grow meanwhile.
+pub fn read_bytes(path: &Path) -> Result<Vec<u8>, CheckpointError> {
+    use std::io::Read;
+    let file = std::fs::File::open(path)?;
+    let size = file.metadata()?.len();
+    if size > MAX_BYTES as u64 {
+        return Err(CheckpointError::TooLarge { size });
+    }
+    let mut bytes = Vec::with_capacity(size as usize);
+    file.take(MAX_BYTES as u64 + 1).read_to_end(&mut bytes)?;
+    if bytes.len() > MAX_BYTES {
+        return Err(CheckpointError::TooLarge { size: bytes.len() as u64 });
+    }
+    Ok(bytes)
 }
 
 /// Reads only the header of a checkpoint file: its first bytes, never the weights. For listings;
