@@ -5,8 +5,8 @@
 use serde::Serialize;
 
 use crate::env::{EnvError, StepResult};
-use crate::plan::{PlanError, PlanFamily, PlanTokens};
-use crate::rollout::Pool;
+use crate::plan::{PlanError, PlanTokens};
+use crate::rollout::{Pool, PoolSpec};
 use crate::task::{self, TaskError};
 use crate::traj_env::{TrajConfig, TrajObs, TrajectoryEnv};
 
@@ -174,10 +174,12 @@ impl VecEnv {
         &self.envs
     }
 
-    /// Draws every later episode from a fixed training pool, as `env.train_pool` does for tr2's
-    /// own PPO: the episode's seed picks one (layout, plan variant) entry uniformly.
-    pub fn set_pool(&mut self, pool: Option<Pool>) {
-        self.pool = pool;
+    /// Draws every later episode from a fixed training pool of the task's plans, as
+    /// `env.train_pool` does for tr2's own PPO: the episode's seed picks one (layout, plan
+    /// variant) entry uniformly.
+    pub fn set_pool(&mut self, pool: Option<PoolSpec>) {
+        let plan_variants = self.envs[0].task().info().plan_variants;
+        self.pool = pool.map(|p| Pool::new(p.layouts, p.variants, plan_variants));
     }
 
     /// The env seed of env `i`'s `episode`-th episode: consecutive seeds across the batch first.
@@ -191,7 +193,7 @@ impl VecEnv {
         Ok(match &self.pool {
             Some(pool) => {
                 let (seed, variant) = pool.eval_entry(s);
-                self.envs[i].reset_drawn(seed, PlanFamily::Heuristic, variant as u64)?
+                self.envs[i].reset_variant(seed, variant)?
             }
             None => self.envs[i].reset(s)?,
         })
@@ -322,11 +324,11 @@ mod tests {
         let pool = Pool::new(2, 1, 4);
         let start_of = |seed: u64, variant: usize| {
             let mut e = TrajectoryEnv::new(task::make("box-pusher").unwrap(), TrajConfig::default());
-            e.reset_drawn(seed, PlanFamily::Heuristic, variant as u64).unwrap().obs
+            e.reset_variant(seed, variant).unwrap().obs
         };
         let entries: Vec<Vec<f32>> = (0..2).map(|j| start_of(pool.entry(j).0, pool.entry(j).1)).collect();
         let mut v = VecEnv::new("box-pusher", 3, TrajConfig::default()).unwrap();
-        v.set_pool(Some(pool));
+        v.set_pool(Some(PoolSpec { layouts: 2, variants: 1 }));
         let mut seen = std::collections::BTreeSet::new();
         for seed in 0..10 {
             v.reset(seed).unwrap();

@@ -74,8 +74,7 @@ impl VecEnv {
         }
         let mut inner = vec_env::VecEnv::new(task, num_envs, traj_config(k, prev_action)).map_err(value_err)?;
         if pool > 0 {
-            let variants = tr2_core::task::make(task).map_err(value_err)?.info().plan_variants;
-            inner.set_pool(Some(tr2_core::rollout::Pool::new(pool, pool_variants, variants)));
+            inner.set_pool(Some(tr2_core::rollout::PoolSpec { layouts: pool, variants: pool_variants }));
         }
         Ok(Self { inner: Mutex::new(inner) })
     }
