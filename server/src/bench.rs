@@ -250,18 +250,22 @@ pub fn viewer_figures(viewers: usize, epochs: usize, rounds: usize) -> Result<BT
     };
     let id = jobs.start(spec)?.id;
     let epoch = || jobs.get(&id).map_or(0, |j| j.epoch);
+    // Polls the job until it has committed `target` epochs; an error if it stops first.
+    let reach = |target: usize| -> Result<usize> {
+        loop {
+            let e = epoch();
+            if e >= target {
+                return Ok(e);
+            }
+            anyhow::ensure!(jobs.get(&id).is_some_and(|j| j.status == JobStatus::Running), "the training job stopped");
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    };
+    // Seconds per epoch over the next `n` epochs, timed from one epoch boundary to another.
     let wait_epochs = |n: usize| -> Result<f64> {
-        let start_epoch = epoch();
-        // Time from one epoch boundary to another.
-        while epoch() == start_epoch {
-            anyhow::ensure!(jobs.get(&id).is_some_and(|j| j.status == JobStatus::Running), "the training job stopped");
-            std::thread::sleep(Duration::from_millis(5));
-        }
-        let (from, t0) = (epoch(), Instant::now());
-        while epoch() < from + n {
-            anyhow::ensure!(jobs.get(&id).is_some_and(|j| j.status == JobStatus::Running), "the training job stopped");
-            std::thread::sleep(Duration::from_millis(5));
-        }
+        let from = reach(epoch() + 1)?;
+        let t0 = Instant::now();
+        reach(from + n)?;
         Ok(t0.elapsed().as_secs_f64() / n as f64)
     };
     // Warm-up: the first epochs fault in memory and fill caches.

@@ -528,7 +528,6 @@ impl Jobs {
     }
 }
 
-/// A job id is what `start` makes: letters, digits and dashes.
 /// Resolves a checkpoint name inside `root`, refusing anything that would leave it.
 pub fn resolve_inside(root: &Path, name: &str) -> Option<PathBuf> {
     let safe = !name.is_empty()
@@ -542,6 +541,7 @@ pub fn resolve_inside(root: &Path, name: &str) -> Option<PathBuf> {
     path.starts_with(root.canonicalize().ok()?).then_some(path)
 }
 
+/// A job id is what `start` makes: letters, digits and dashes.
 pub fn valid_id(id: &str) -> bool {
     !id.is_empty() && id.len() <= 128 && id.chars().all(|c| c.is_ascii_alphanumeric() || c == '-')
 }

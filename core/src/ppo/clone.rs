@@ -18,8 +18,7 @@ use serde::{Deserialize, Serialize};
 
 use super::collect::{Buffer, oracle_label, prefill};
 use super::{Trainer, host};
-use crate::controller::Controller;
-use crate::controller::{gather_inputs, step_input};
+use crate::controller::{Controller, gather_inputs, step_input};
 use crate::rollout::TRAIN_SEED_BASE;
 use crate::task;
 use crate::traj_env::{PlaneAxes, TrajConfig, TrajectoryEnv};
@@ -118,10 +117,10 @@ pub struct RoundReport {
     pub wall_s: f64,
 }
 
-/// Seeds of warm-start episodes: a block of the training range no PPO epoch reaches first.
 /// The error of a warm start that was asked to stop.
 pub const WARM_START_STOPPED: &str = "the warm start was stopped";
 
+/// Seeds of warm-start episodes: a block of the training range no PPO epoch reaches first.
 fn seed_of(run_seed: u64, round: usize, episode: usize) -> u64 {
     TRAIN_SEED_BASE + (1 << 61) + (run_seed % (1 << 20)) * (1 << 32) + (round as u64) * (1 << 24) + episode as u64
 }
