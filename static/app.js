@@ -1,9 +1,9 @@
 // The workbench page. The episode runs in the browser: the wasm Player (tr2-core
-// compiled to wasm32) steps the physics, the matcher and the policy; this file
-// draws frames, turns mouse input into sketches and interventions, and talks
-// JSON to the server for tasks, checkpoints and training jobs.
+// compiled to wasm32) steps the physics, the matcher and the policy in a Web Worker
+// (worker.js); this file draws the frames it sends, turns mouse input into sketches
+// and interventions, and talks JSON to the server for tasks, checkpoints and jobs.
 
-import init, { Player, dream } from "/pkg/tr2_web.js";
+import init, { dream } from "/pkg/tr2_web.js";
 import uPlot from "./vendor/uplot/uPlot.esm.js";
 import { StackView } from "./stack3d.js";
 
@@ -13,13 +13,38 @@ const ctx = world.getContext("2d");
 
 const AUTO_REPLAN = { on_final: true, lost_for: 15, timeout: null, max_plans: 16 };
 const NO_REPLAN = { on_final: false, lost_for: null, timeout: null, max_plans: 16 };
-// 1× is real time: Box Pusher's control step is 0.01 s, Couch's and Block Stacking's 0.05 s.
-const stepsPerSecond = () => (scene()?.kind === "box-pusher" || !scene() ? 100 : 20);
+// 1× is real time: the worker plays 1/dt steps a second, dt being the task's control period
+// (Box Pusher 0.01 s, Couch and Block Stacking 0.05 s).
+const stepsPerSecond = () => (st.dt ? 1 / st.dt : null);
 let view3d = null; // created on the first Block Stacking episode (WebGL)
+
+// The worker that owns the episode; `call` sends it one request and resolves with its reply.
+const sim = {
+  worker: new Worker("/worker.js", { type: "module" }),
+  next: 0,
+  waiting: new Map(),
+  call(op, args) {
+    const id = ++this.next;
+    return new Promise((resolve, reject) => {
+      this.waiting.set(id, { resolve, reject });
+      this.worker.postMessage({ id, op, args });
+    });
+  },
+};
+sim.worker.onmessage = ({ data }) => {
+  if (data.type === "frames") { received(data); return; }
+  const w = sim.waiting.get(data.id);
+  sim.waiting.delete(data.id);
+  if (data.error !== undefined) w.reject(new Error(data.error)); else w.resolve(data.result);
+};
+sim.worker.onerror = (e) => showError(`player worker: ${e.message || e}`);
 
 const st = {
   ready: false,
-  player: null,
+  live: false, // whether the worker holds the episode shown (false while a new one opens)
+  episode: 0, // id of the episode last asked for; frames of older ones are dropped
+  dt: null,
+  digest: null,
   checkpoints: new Map(), // name → bytes
   frames: [], // recorded {frame, attention}
   view: null, // index into frames while scrubbing or replaying; null = live
@@ -33,13 +58,14 @@ const st = {
   stepMs: [],
   prefillMs: [],
   frameMs: [],
+  renderMs: [], // time render() takes on the page's thread, per drawn frame while playing
   lastRaf: null,
   acc: 0,
   jobs: [],
   selectedJob: null,
   charts: [],
   chartData: null,
-  live: null,
+  liveRollout: null,
   layoutMode: false,
   layout: [], // goal centres clicked on the table
   knock: null,
@@ -85,80 +111,99 @@ function sketchPoints() { return st.strokes.flat(); }
 async function newEpisode() {
   if (!st.ready) return;
   showError("");
-  st.playing = false; st.view = null; st.replay = null; st.stepMs = []; st.prefillMs = []; st.frameMs = [];
+  const id = ++st.episode;
+  st.live = false; st.playing = false; st.view = null; st.replay = null;
+  st.stepMs = []; st.prefillMs = []; st.frameMs = []; st.renderMs = []; st.playedMs = 0;
   $("play").textContent = "Play";
   try {
-    // Nothing may touch the old player once it is freed.
-    const old = st.player;
-    st.player = null;
-    old?.free();
-    const player = new Player($("task").value, BigInt(Math.max(0, Number($("seed").value) | 0)));
     const controller = $("controller").value;
-    if (controller !== "oracle") player.load_checkpoint(await checkpointBytes(controller));
-    player.set_auto_replan(JSON.stringify($("auto-replan").checked ? AUTO_REPLAN : NO_REPLAN));
-    st.staticScene = JSON.parse(player.scene());
-    let frame = full(JSON.parse(player.frame()));
-    const points = sketchPoints();
-    st.planSource = "heuristic";
-    if (points.length >= 2) {
-      frame = full(JSON.parse(player.set_sketch(JSON.stringify(points))));
-      st.planSource = "sketch";
-    }
-    st.player = player;
-    st.frames = [{ frame, attention: null }];
+    const checkpoint = controller === "oracle" ? null : await checkpointBytes(controller);
+    const r = await sim.call("open", {
+      episode: id, task: $("task").value, seed: Math.max(0, Number($("seed").value) | 0), checkpoint,
+      auto: $("auto-replan").checked ? AUTO_REPLAN : NO_REPLAN, sketch: sketchPoints(),
+    });
+    // A newer episode was asked for while this one opened.
+    if (id !== st.episode) return;
+    st.staticScene = r.scene; st.dt = r.dt; st.digest = r.digest; st.planSource = r.planSource;
+    st.frames = [{ frame: full(r.frame), attention: null }];
+    st.live = true;
     pill(controller === "oracle" ? "player: oracle" : `player: ${controller}`, "ok");
   } catch (e) {
-    showError(String(e.message || e));
+    if (id === st.episode) showError(String(e.message || e));
   }
   render();
 }
 
-// Frames carry only the moving parts of the scene; the static parts (maze walls) come once per episode.
+// A batch of frames from the worker: recorded, and drawn at the next animation frame.
+function received(b) {
+  if (b.episode !== st.episode || !st.live) return;
+  for (const r of b.records) st.frames.push({ frame: full(r.frame), attention: r.attention });
+  st.stepMs.push(...b.stepMs); st.prefillMs.push(...b.prefillMs);
+  st.digest = b.digest;
+  if (!b.playing && st.playing && !st.replay) setPlaying(false, false);
+  st.dirty = true;
+}
+
+// Sends a request about the episode shown (re-plan, intervention) and puts the frame it returns
+// in place of the last one, unless another episode has been opened meanwhile.
+function amend(op, args) {
+  const id = st.episode;
+  return sim.call(op, args).then((r) => { if (id === st.episode && st.live) replaceLast(r); });
+}
+function replaceLast(r) {
+  st.digest = r.digest;
+  st.frames[st.frames.length - 1] = { frame: full(r.frame), attention: current()?.attention ?? null };
+  st.view = null;
+  render();
+}
+
+// Frames carry only the moving parts of the scene, and no plan when it is the last frame's: the
+// static parts (maze walls) come once per episode, a plan once per change.
 function full(frame) {
   frame.scene = { ...st.staticScene, ...frame.scene };
+  if (frame.plan === undefined) {
+    const last = st.frames[st.frames.length - 1]?.frame;
+    frame.plan = last.plan;
+    frame.tokens = last.tokens;
+  }
   return frame;
 }
 
-function stepOnce() {
-  const p = st.player;
-  if (!p) return false;
-  const t0 = performance.now();
-  const text = p.step(1);
-  const ms = performance.now() - t0;
-  const frames = JSON.parse(text);
-  // The first step after a plan change also fills the prefix cache; it is reported apart.
-  const planChanged = st.frames.length === 1 || frames[0]?.plans !== current()?.frame.plans;
-  (planChanged ? st.prefillMs : st.stepMs).push(ms);
-  if (frames.length === 0) return false;
-  const attention = JSON.parse(p.attention());
-  st.frames.push({ frame: full(frames[0]), attention });
-  return !frames[0].done;
+async function stepOnce() {
+  if (!st.live) return;
+  try { received(await sim.call("step")); } catch (e) { showError(String(e.message || e)); }
+  render();
 }
 
 function tick(now) {
-  if (st.lastRaf !== null && st.playing) st.frameMs.push(now - st.lastRaf);
+  if (st.lastRaf !== null && st.playing) { st.frameMs.push(now - st.lastRaf); st.playedMs += now - st.lastRaf; }
   st.lastRaf = now;
-  if (st.playing) {
-    st.acc += Number($("speed").value) * stepsPerSecond() / 60;
-    if (st.replay) {
-      while (st.acc >= 1) { st.acc -= 1; st.view = Math.min((st.view ?? 0) + 1, st.frames.length - 1); }
-      if (st.view === st.frames.length - 1) setPlaying(false);
-    } else {
-      let going = true;
-      while (st.acc >= 1 && going) { st.acc -= 1; going = stepOnce(); }
-      if (!going) setPlaying(false);
-    }
+  if (st.playing && st.replay) {
+    st.acc += Number($("speed").value) * (stepsPerSecond() ?? 20) / 60;
+    while (st.acc >= 1) { st.acc -= 1; st.view = Math.min((st.view ?? 0) + 1, st.frames.length - 1); }
+    if (st.view === st.frames.length - 1) setPlaying(false);
+    st.dirty = true;
+  }
+  if (st.dirty) {
+    st.dirty = false;
+    const t0 = performance.now();
     render();
+    if (st.playing) st.renderMs.push(performance.now() - t0);
   }
   requestAnimationFrame(tick);
 }
 
-function setPlaying(on) {
+// Starts or stops playing; a live episode is played by the worker (`tell` false: it stopped itself).
+function setPlaying(on, tell = true) {
   st.playing = on;
   st.acc = 0;
   if (on && !st.replay) st.view = null;
   $("play").textContent = on ? "Pause" : "Play";
+  if (tell && !st.replay && st.live) {
+    sim.call(on ? "play" : "pause", { speed: Number($("speed").value) }).catch((e) => { showError(String(e.message || e)); setPlaying(false, false); });
+  }
 }
+$("speed").onchange = () => { if (st.playing && !st.replay) sim.call("speed", { speed: Number($("speed").value) }); };
 
 // ---------- drawing ----------
 
@@ -172,7 +217,7 @@ function viewOf(s) {
   for (const [a, b, c, d] of s.walls) { x0 = Math.min(x0, a); y0 = Math.min(y0, b); x1 = Math.max(x1, c); y1 = Math.max(y1, d); }
   return { cx: (x0 + x1) / 2, cy: (y0 + y1) / 2, half: Math.max(x1 - x0, y1 - y0) / 2 + 2 * s.unit };
 }
-function view(c = world) { return c === world ? viewOf(scene()) : viewOf(st.live?.scene); }
+function view(c = world) { return c === world ? viewOf(scene()) : viewOf(st.liveRollout?.scene); }
 function toPx([x, y], c = world) {
   const v = view(c);
   return [(x - v.cx + v.half) / (2 * v.half) * c.width, (v.half - (y - v.cy)) / (2 * v.half) * c.height];
@@ -284,7 +329,7 @@ function render() {
       ctx.beginPath(); ctx.arc(x, y, 9, 0, 2 * Math.PI); ctx.stroke();
     }
   }
-  const att = attentionVector(cur.attention);
+  const att = attentionOf(cur);
   f.tokens.forEach((t, i) => {
     const [x, y] = toPx(objectOf(t));
     ctx.fillStyle = att ? heat(att[i] ?? 0) : "rgba(230, 126, 34, 0.9)";
@@ -305,7 +350,7 @@ function render3d(cur) {
   const f = cur.frame;
   if (!view3d) view3d = new StackView($("world3d"));
   if (view3d.staticOf !== st.staticScene) { view3d.setStatic(st.staticScene); view3d.staticOf = st.staticScene; }
-  const att = attentionVector(cur.attention);
+  const att = attentionOf(cur);
   const shown = st.layoutMode ? { ...f, scene: { ...f.scene }, plan: [], tokens: [] } : f;
   view3d.update(shown, att, heat);
   if (st.layoutMode || view3d.layoutMeshes?.length) view3d.showLayout(st.layoutMode ? st.layout : [], st.staticScene.half);
@@ -328,7 +373,7 @@ function renderStats(cur) {
   $("s-task").textContent = term("task");
   $("s-step-ms").textContent = fmtMs(st.stepMs);
   $("s-frame-ms").textContent = fmtMs(st.frameMs);
-  $("s-digest").textContent = st.player && !st.replay ? st.player.digest().slice(0, 16) + "…" : "–";
+  $("s-digest").textContent = st.live && st.digest ? st.digest.slice(0, 16) + "…" : "–";
 }
 
 function renderAttention(att) {
@@ -343,25 +388,53 @@ function renderAttention(att) {
   g.fillText(`${att.length - 1}`, c.width - 14, c.height - 3);
 }
 
+// Each recorded frame's attention vector for the layer and head shown, computed once.
+const attCache = new WeakMap();
+function attentionOf(rec) {
+  if (!rec.attention) return null;
+  const key = `${$("att-layer").value}/${$("att-head").value}`;
+  let c = attCache.get(rec);
+  if (c?.key !== key) { c = { key, v: attentionVector(rec.attention) }; attCache.set(rec, c); }
+  return c.v;
+}
+
+// heat() as bytes, 256 steps.
+const HEAT = Array.from({ length: 256 }, (_, i) => {
+  const t = i / 255;
+  return [Math.round(255 * t), Math.round(80 + 100 * (1 - t)), Math.round(255 * (1 - t))];
+});
+
+// The timeline: one column per frame (frames binned when there are more than pixels), the
+// attention over plan tokens top to bottom, or the matched plan index for the oracle. Drawn
+// as one image, so that a long episode costs the same as a short one.
 function renderTimeline() {
   const c = $("timeline"); const g = c.getContext("2d");
   g.clearRect(0, 0, c.width, c.height);
   const n = st.frames.length;
   if (n === 0) return;
-  const w = c.width / Math.max(n, 1);
-  st.frames.forEach((rec, i) => {
-    const att = attentionVector(rec.attention);
+  const cols = Math.min(n, c.width), h = c.height;
+  const img = new ImageData(cols, h);
+  const px = img.data;
+  for (let col = 0; col < cols; col++) {
+    const rec = st.frames[Math.min(n - 1, Math.floor(((col + 0.5) * n) / cols))];
+    const att = attentionOf(rec);
+    const put = (y, [r, gr, b]) => { const i = 4 * (y * cols + col); px[i] = r; px[i + 1] = gr; px[i + 2] = b; px[i + 3] = 255; };
     if (att) {
-      const h = c.height / att.length;
-      att.forEach((t, j) => { g.fillStyle = heat(t); g.fillRect(i * w, j * h, Math.ceil(w), Math.ceil(h)); });
+      for (let y = 0; y < h; y++) put(y, HEAT[Math.round(255 * (att[Math.floor((y * att.length) / h)] ?? 0))]);
     } else {
       const f = rec.frame;
-      const y = c.height * (1 - f.farthest / Math.max(1, f.plan.length - 1));
-      g.fillStyle = "#2f6fdf"; g.fillRect(i * w, y - 1, Math.ceil(w), 3);
+      const y = Math.round(h * (1 - f.farthest / Math.max(1, f.plan.length - 1)));
+      for (let k = y - 1; k <= y + 1; k++) if (k >= 0 && k < h) put(k, [0x2f, 0x6f, 0xdf]);
     }
-  });
+  }
+  st.timelineCanvas ??= document.createElement("canvas");
+  const off = st.timelineCanvas;
+  off.width = cols; off.height = h;
+  off.getContext("2d").putImageData(img, 0, 0);
+  g.imageSmoothingEnabled = false;
+  g.drawImage(off, 0, 0, cols, h, 0, 0, c.width, h);
   const at = st.view ?? n - 1;
-  g.fillStyle = "#1d2330"; g.fillRect(Math.min(at * w, c.width - 2), 0, 2, c.height);
+  g.fillStyle = "#1d2330"; g.fillRect(Math.min((at * c.width) / n, c.width - 2), 0, 2, h);
 }
 
 // ---------- mouse: sketching, dragging, scrubbing ----------
@@ -391,7 +464,7 @@ world.addEventListener("mousedown", (e) => {
     return;
   }
   const s = scene();
-  if (!s || !st.player || st.replay) return;
+  if (!s || !st.live || st.replay) return;
   if (s.kind === "couch") {
     const grab = s.couch.bar * s.couch.thickness;
     st.drag = Math.hypot(s.couch.centre[0] - xy[0], s.couch.centre[1] - xy[1]) < grab ? "couch" : null;
@@ -407,13 +480,8 @@ window.addEventListener("mousemove", (e) => {
     const xy = eventXY(e); const last = stroke[stroke.length - 1];
     if (Math.hypot(xy[0] - last[0], xy[1] - last[1]) > 0.01 * view().half) { stroke.push(xy); updatePreview(); render(); }
   } else if (st.drag) {
-    try {
-      const frame = full(JSON.parse(st.player.intervene(JSON.stringify({ kind: "place", body: st.drag, xy: eventXY(e) }))));
-      const last = st.frames[st.frames.length - 1];
-      st.frames[st.frames.length - 1] = { frame, attention: last.attention };
-      st.view = null;
-      render();
-    } catch (err) { showError(String(err.message || err)); st.drag = null; }
+    amend("intervene", { iv: { kind: "place", body: st.drag, xy: eventXY(e) } })
+      .catch((err) => { showError(String(err.message || err)); st.drag = null; });
   }
 });
 
@@ -444,7 +512,7 @@ $("world3d").addEventListener("pointerdown", (e) => {
     return;
   }
   const block = view3d.pickBlock(e);
-  if (block === null || !st.player || st.replay) return;
+  if (block === null || !st.live || st.replay) return;
   view3d.controls.enabled = false;
   st.knock = { block };
 });
@@ -455,13 +523,9 @@ window.addEventListener("pointerup", (e) => {
   view3d.controls.enabled = true;
   const to = view3d.tablePoint(e);
   if (!to) return;
-  try {
-    // The block lands where it is dropped; the core refuses a drop into another block.
-    const frame = full(JSON.parse(st.player.intervene(JSON.stringify({ kind: "place", body: `block${block}`, xy: [to[0], to[1]] }))));
-    st.frames[st.frames.length - 1] = { frame, attention: current()?.attention ?? null };
-    st.view = null;
-    render();
-  } catch (err) { showError(String(err.message || err)); }
+  // The block lands where it is dropped; the core refuses a drop into another block.
+  amend("intervene", { iv: { kind: "place", body: `block${block}`, xy: [to[0], to[1]] } })
+    .catch((err) => showError(String(err.message || err)));
 });
 $("layout-toggle").onclick = () => {
   st.layoutMode = !st.layoutMode;
@@ -531,20 +595,18 @@ $("heuristic").onclick = () => { st.strokes = []; updatePreview(); newEpisode();
 $("play").onclick = () => {
   if (st.replay) { if (st.view === st.frames.length - 1) st.view = 0; setPlaying(!st.playing); return; }
   st.view = null; // back to the live end after scrubbing
-  if (current()?.frame.done) return;
+  if (!st.live || current()?.frame.done) return;
   setPlaying(!st.playing);
 };
-$("step").onclick = () => { setPlaying(false); if (st.replay) { st.view = Math.min((st.view ?? 0) + 1, st.frames.length - 1); } else { st.view = null; stepOnce(); } render(); };
+$("step").onclick = () => { setPlaying(false); if (st.replay) { st.view = Math.min((st.view ?? 0) + 1, st.frames.length - 1); render(); } else { st.view = null; stepOnce(); } };
 $("reset").onclick = () => newEpisode();
 $("replan").onclick = () => {
-  if (!st.player || st.replay) return;
-  try {
-    const frame = full(JSON.parse(st.player.replan()));
-    st.frames[st.frames.length - 1] = { frame, attention: current()?.attention ?? null };
-    render();
-  } catch (e) { showError(String(e.message || e)); }
+  if (!st.live || st.replay) return;
+  amend("replan").catch((e) => showError(String(e.message || e)));
 };
-$("auto-replan").onchange = () => st.player?.set_auto_replan(JSON.stringify($("auto-replan").checked ? AUTO_REPLAN : NO_REPLAN));
+$("auto-replan").onchange = () => {
+  if (st.live) sim.call("auto", { auto: $("auto-replan").checked ? AUTO_REPLAN : NO_REPLAN }).catch((e) => showError(String(e.message || e)));
+};
 for (const id of ["task", "seed", "controller"]) {
   $(id).onchange = async () => {
     if (id !== "controller") { st.strokes = []; updatePreview(); }
@@ -555,12 +617,12 @@ for (const id of ["task", "seed", "controller"]) {
 }
 for (const id of ["att-layer", "att-head"]) $(id).onchange = render;
 
-$("export").onclick = () => {
-  if (!st.player || st.frames.length === 0) return;
+$("export").onclick = async () => {
+  if (!st.live || st.frames.length === 0) return;
   const episode = {
     format: "tr2-episode", version: 1, task: $("task").value, seed: Number($("seed").value),
     controller: $("controller").value, sketch: sketchPoints(), plan: st.frames[0].frame.plan,
-    actions: JSON.parse(st.player.actions()), digest: st.player.digest(), frames: st.frames,
+    actions: await sim.call("actions"), digest: st.digest, frames: st.frames,
   };
   const a = document.createElement("a");
   a.href = URL.createObjectURL(new Blob([JSON.stringify(episode)], { type: "application/json" }));
@@ -576,6 +638,7 @@ function loadEpisode(text) {
     throw new Error("not a tr2 episode file");
   }
   setPlaying(false);
+  st.episode += 1; st.live = false; // the worker's episode is no longer the one shown
   st.replay = ep; st.frames = ep.frames; st.view = 0;
   pill(`replay: ${ep.task} seed ${ep.seed} (${ep.frames.length} frames)`, "ok");
   render();
@@ -690,7 +753,7 @@ $("job-start").onclick = async () => {
 
 function drawLive() {
   const c = $("live"); const g = c.getContext("2d");
-  const ev = st.live;
+  const ev = st.liveRollout;
   if (!ev) return;
   if (ev.scene.kind === "stack") {
     g.clearRect(0, 0, c.width, c.height);
@@ -727,7 +790,7 @@ function connect() {
       if (j) { j.epoch = ev.metrics.epoch; renderJobs(); }
       if (ev.job === st.selectedJob) addMetrics(ev.metrics);
     } else if (ev.type === "rollout" && ev.job === st.selectedJob) {
-      st.live = { ...ev, t: 0 };
+      st.liveRollout = { ...ev, t: 0 };
       $("live-note").textContent = `job ${ev.job}`;
       drawLive();
     }
@@ -806,9 +869,10 @@ window.tr2 = {
     let inked = 0;
     for (let i = 3; i < att.length; i += 4) if (att[i] > 0) inked++;
     return {
-      ready: st.ready, frames: st.frames.length, step: cur?.step ?? 0, success: !!cur?.success, done: !!cur?.done,
+      // While a new episode opens there is none: `frames` is 0 until the worker has it.
+      ready: st.ready, live: st.live, frames: st.live || st.replay ? st.frames.length : 0, step: cur?.step ?? 0, success: !!cur?.success, done: !!cur?.done,
       plans: cur?.plans ?? 0, planPoints: cur?.plan.length ?? 0, planSource: st.planSource, playing: st.playing,
-      attentionInk: inked, stepMs: st.stepMs, prefillMs: st.prefillMs, frameMs: st.frameMs, digest: st.player?.digest() ?? null,
+      attentionInk: inked, stepMs: st.stepMs, prefillMs: st.prefillMs, frameMs: st.frameMs, renderMs: st.renderMs, digest: st.live ? st.digest : null, stepsPerSecond: stepsPerSecond(), playedMs: st.playedMs,
       chartPoints: st.chartData ? st.chartData[0].length : 0, selectedJob: st.selectedJob,
       box: cur?.scene.box, agent: cur?.scene.agent, goal: cur?.scene.goal, error: $("error").textContent,
       task: $("task").value, blocks: cur?.scene.blocks, current: cur?.scene.current, hand: cur?.scene.hand,
@@ -817,7 +881,7 @@ window.tr2 = {
     };
   },
   // The actions the player took this episode, for comparing with a native rollout.
-  actions: () => (st.player ? JSON.parse(st.player.actions()) : []),
+  actions: () => (st.live ? sim.call("actions") : []),
   // Canvas pixels of a world point in the 3-D view (Block Stacking).
   toPixels: (xyz) => view3d?.toPixels(xyz) ?? null,
   loadEpisode,

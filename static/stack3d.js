@@ -10,7 +10,7 @@ const BLUE = 0x2f6fdf, ORANGE = 0xe67e22, GREEN = 0x1f9d55, RED = 0xc0392b, GREY
 export class StackView {
   constructor(canvas) {
     this.canvas = canvas;
-    this.renderer = new THREE.WebGLRenderer({ canvas, antialias: true, preserveDrawingBuffer: true });
+    this.renderer = new THREE.WebGLRenderer({ canvas, antialias: false, preserveDrawingBuffer: true });
     this.renderer.setPixelRatio(1);
     this.renderer.setSize(canvas.width, canvas.height, false);
     this.scene = new THREE.Scene();
@@ -84,6 +84,8 @@ export class StackView {
     this.ring = new THREE.Mesh(new THREE.TorusGeometry(0.02, 0.003, 6, 24), new THREE.MeshBasicMaterial({ color: BLUE }));
     this.planGroup = new THREE.Group();
     this.planKey = null;
+    this.planOf = null;
+    this.tokensOf = null;
     this.dots = [];
     this.dot = new THREE.SphereGeometry(1, 10, 8);
     this.dynamic.add(this.palm, this.stem, ...this.fingers, this.ring, this.planGroup);
@@ -114,10 +116,14 @@ export class StackView {
     [1, -1].forEach((side, i) => {
       this.fingers[i].position.set(hx + side * (s.openings[i] + fh[0]), hy, hz - this.drop + (this.drop - fh[2]) / 2);
     });
-    const key = JSON.stringify([f.plan, f.tokens]);
-    if (key !== this.planKey) {
+    // Live frames share their plan's arrays until it changes; a loaded episode's frames each
+    // have their own copy, compared by value.
+    if (f.plan !== this.planOf || f.tokens !== this.tokensOf) {
+      const key = JSON.stringify([f.plan, f.tokens]);
+      if (key !== this.planKey) this.buildPlan(f);
       this.planKey = key;
-      this.buildPlan(f);
+      this.planOf = f.plan;
+      this.tokensOf = f.tokens;
     }
     this.dots.forEach((m, i) => {
       const a = att ? att[i] ?? 0 : null;

@@ -7,3 +7,5 @@ pub fn tr2(args: &[&str]) -> Result<String, String> {
     tr2_server::cli::run(argv, &mut out).map_err(|e| format!("{e:#}"))?;
     String::from_utf8(out).map_err(|e| e.to_string())
 }
+
+pub mod chromium;

@@ -217,6 +217,11 @@ impl Player {
         self.env.task().scene()
     }
 
+    /// The control period in seconds: one step of the player is this much simulated time.
+    pub fn dt(&self) -> f32 {
+        self.env.task().spec().dt
+    }
+
     /// What the controller attended to at the last step (transformer policies recording attention).
     pub fn attention(&self) -> Option<&Attention> {
         self.controller.attention()

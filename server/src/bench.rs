@@ -122,6 +122,20 @@ fn step_ms(cfg: &ModelConfig, n: usize, cached: bool, device: &Device) -> f64 {
     })
 }
 
+/// Milliseconds of one acting step of a single env against its cached plan: the actor alone, as
+/// players and evaluations act, or actor and critic, as they did before `ActorCritic::act`.
+fn act_ms(cfg: &ModelConfig, actor_only: bool, device: &Device) -> f64 {
+    let net = ActorCritic::new(cfg, 0, device);
+    let inp = inputs(cfg, 1, 1, 1);
+    let plans = inp.plan_batch(0, device);
+    let (cache, actor) = (net.prefill(&plans), net.prefill_actor(&plans));
+    median_ms(5, 200, || {
+        let input = inp.step_input(cfg, device);
+        let mean = if actor_only { net.act(&actor, &input, false).0 } else { net.forward(&cache, &input, false).mean };
+        let _ = mean.into_data();
+    })
+}
+
 /// Samples per second of a PPO-style update (forward, backward, Adam) on minibatches of `batch`.
 /// `plans` distinct plans are spread over the minibatch, as in a 20,000-step epoch of 200-step episodes.
 fn update_sps(cfg: &ModelConfig, batch: usize, plans: usize, shared: bool, device: &Device) -> f64 {
@@ -162,12 +176,16 @@ pub fn model_figures(device: &Device) -> BTreeMap<String, f64> {
     m.insert("box_step_uncached_ms_b20".into(), step_ms(&boxc, 20, false, device));
     m.insert("couch_step_cached_ms_b20".into(), step_ms(&couch, 20, true, device));
     m.insert("couch_step_uncached_ms_b20".into(), step_ms(&couch, 20, false, device));
+    m.insert("couch_act_actor_ms_b1".into(), act_ms(&couch, true, device));
+    m.insert("couch_act_actor_critic_ms_b1".into(), act_ms(&couch, false, device));
     m.insert("box_update_shared_sps".into(), update_sps(&boxc, 1024, 100, true, device));
     m.insert("box_update_unshared_sps".into(), update_sps(&boxc, 1024, 100, false, device));
     let ratio = |a: &str, b: &str, m: &BTreeMap<String, f64>| m[a] / m[b];
     let r1 = ratio("box_step_uncached_ms_b20", "box_step_cached_ms_b20", &m);
     let r2 = ratio("couch_step_uncached_ms_b20", "couch_step_cached_ms_b20", &m);
     let r3 = ratio("box_update_shared_sps", "box_update_unshared_sps", &m);
+    let r4 = ratio("couch_act_actor_critic_ms_b1", "couch_act_actor_ms_b1", &m);
+    m.insert("couch_act_speedup_b1".into(), r4);
     m.insert("box_step_speedup_b20".into(), r1);
     m.insert("couch_step_speedup_b20".into(), r2);
     m.insert("box_update_speedup".into(), r3);

@@ -115,9 +115,9 @@ pub struct Registry {
     pub models: Vec<Model>,
 }
 
-/// The family a task id belongs to: `box-pusher`, `couch` or `stack`; other ids are their own.
+/// The family a task id belongs to: `box-pusher`, `couch`, `stack` or `drawer`; other ids are their own.
 pub fn family(task_id: &str) -> &str {
-    ["box-pusher", "couch", "stack"].into_iter().find(|f| task_id.starts_with(f)).unwrap_or(task_id)
+    ["box-pusher", "couch", "stack", "drawer"].into_iter().find(|f| task_id.starts_with(f)).unwrap_or(task_id)
 }
 
 impl Registry {

@@ -23,12 +23,12 @@ pub fn pkg_dir(root: &Path) -> PathBuf {
     target_dir(root).join("tr2-web-pkg")
 }
 
-/// Compiles `tr2-web` to wasm (release, simd128) and generates its glue into `out`.
+/// Compiles `tr2-web` to wasm (the `wasm` profile: release with fat LTO; simd128) and generates its glue into `out`.
 pub fn build(root: &Path, out: &Path) -> Result<()> {
     ensure_wasm_target(root)?;
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let status = Command::new(cargo)
-        .args(["build", "--release", "--lib", "-p", "tr2-web", "--target", "wasm32-unknown-unknown"])
+        .args(["build", "--profile", "wasm", "--lib", "-p", "tr2-web", "--target", "wasm32-unknown-unknown"])
         .current_dir(root)
         // The server may itself run under `cargo run`; the child must not inherit its package's settings.
         .env_remove("CARGO_PRIMARY_PACKAGE")
@@ -38,7 +38,7 @@ pub fn build(root: &Path, out: &Path) -> Result<()> {
     if !status.success() {
         bail!("building the web crate for wasm32 failed ({status})");
     }
-    let wasm = target_dir(root).join("wasm32-unknown-unknown/release/tr2_web.wasm");
+    let wasm = target_dir(root).join("wasm32-unknown-unknown/wasm/tr2_web.wasm");
     wasm_bindgen_cli_support::Bindgen::new()
         .input_path(&wasm)
         .web(true)?

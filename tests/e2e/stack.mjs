@@ -41,13 +41,16 @@ assert.ok(inked > 8, `the 3-D view drew a scene (${inked} colours sampled)`);
 await page.screenshot({ path: `${env.SHOTS}/12-stack-loaded.png` });
 
 // 2. Play with the oracle (auto re-plan on) until the second block appears: the first is placed.
-await page.selectOption("#speed", "8");
+// The worker plays on until the pause reaches it; at 2× that is a step or two, where at 8× the
+// oracle could already be carrying the second block over the tower.
+await page.selectOption("#speed", "2");
 await page.click("#play");
 await waitFor(() => (window.tr2.state().blocks?.length ?? 0) >= 2);
 await page.click("#play"); // pause
 s = await state();
 assert.ok(dist(s.blocks[0].at, s.goals[0]) < 0.025, "block 0 was placed on its goal");
 const plansBefore = s.plans;
+await page.selectOption("#speed", "8");
 await page.screenshot({ path: `${env.SHOTS}/13-stack-first-placed.png` });
 
 // 3. Drag block 0 off the tower and drop it behind the build, where no plan went: it lands there,
@@ -59,6 +62,11 @@ await page.mouse.move(x0, y0);
 await page.mouse.down();
 await page.mouse.move(x1, y1, { steps: 5 });
 await page.mouse.up();
+// The drop is an intervention the worker applies; its frame arrives a moment later.
+await waitFor((d) => {
+  const b = window.tr2.state().blocks?.[0]?.at;
+  return b && Math.hypot(b[0] - d[0], b[1] - d[1]) < 0.01;
+}, drop, 10000).catch(() => {});
 s = await state();
 assert.ok(Math.hypot(s.blocks[0].at[0] - drop[0], s.blocks[0].at[1] - drop[1]) < 0.01,
   `block 0 lands where it was dropped: ${JSON.stringify(s.blocks[0].at)} vs ${JSON.stringify(drop)}`);

@@ -112,6 +112,11 @@ impl Player {
         json(&self.inner.scene())
     }
 
+    /// The control period in seconds (1× plays 1/dt steps per second).
+    pub fn dt(&self) -> f32 {
+        self.inner.dt()
+    }
+
     /// The current frame as JSON.
     pub fn frame(&self) -> Result<String, JsError> {
         json(&self.inner.frame())

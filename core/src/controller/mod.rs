@@ -3,17 +3,19 @@
 
 mod box_pusher;
 mod couch;
+mod drawer;
 mod policy;
 mod stack;
 
 pub use box_pusher::BoxPusherOracle;
 pub use couch::CouchOracle;
+pub use drawer::DrawerOracle;
 pub use policy::{Inputs, PolicyController, gather_inputs, step_input};
 pub use stack::StackOracle;
 
 use rand::RngExt;
 
-use crate::task::{BoxPusherTask, CouchTask, StackTask, TaskEnv};
+use crate::task::{BoxPusherTask, CouchTask, DrawerTask, StackTask, TaskEnv};
 use crate::traj_env::{TrajObs, TrajectoryEnv};
 
 /// Anything that picks an action from the trajectory env's view.
@@ -48,6 +50,8 @@ pub fn oracle(task: &dyn TaskEnv) -> Box<dyn Controller> {
         Box::new(CouchOracle::default())
     } else if any.is::<StackTask>() {
         Box::new(StackOracle)
+    } else if any.is::<DrawerTask>() {
+        Box::new(DrawerOracle)
     } else {
         panic!("no oracle is paired with task `{}` (controller::oracle)", task.info().id)
     }

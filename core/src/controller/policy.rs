@@ -5,7 +5,7 @@ use burn::tensor::Device;
 
 use super::{Attention, Controller};
 use crate::model::policy::{StepInput, tensor2};
-use crate::model::{ActorCritic, Arch, FrameBatch, ModelConfig, PlanBatch, PolicyCache};
+use crate::model::{ActorCritic, Arch, BodyCache, FrameBatch, ModelConfig, PlanBatch};
 use crate::traj_env::{TrajObs, TrajectoryEnv};
 
 /// Policy inputs of a set of envs, as plain vectors.
@@ -45,9 +45,9 @@ pub struct PolicyController {
     net: ActorCritic,
     cfg: ModelConfig,
     device: Device,
-    cache: Option<(u64, PolicyCache)>,
+    cache: Option<(u64, BodyCache)>,
     /// The prefix cache of [`Self::act_on`], keyed by the tokens themselves.
-    raw_cache: Option<(Vec<Vec<f32>>, PolicyCache)>,
+    raw_cache: Option<(Vec<Vec<f32>>, BodyCache)>,
     record_attention: bool,
     attention: Option<Attention>,
 }
@@ -71,17 +71,13 @@ impl PolicyController {
     /// the GC/SGC input `flat` (empty for models that read plans).
     pub fn act_on(&mut self, tokens: &[Vec<f32>], frames: Vec<f32>, frame_mask: Vec<bool>, flat: Vec<f32>) -> Vec<f32> {
         if self.raw_cache.as_ref().is_none_or(|(t, _)| t != tokens) {
-            let cache = self.net.prefill(&PlanBatch::new(&[tokens], 0, &self.device));
+            let cache = self.net.prefill_actor(&PlanBatch::new(&[tokens], 0, &self.device));
             self.raw_cache = Some((tokens.to_vec(), cache));
         }
         let (_, cache) = self.raw_cache.as_ref().expect("cache was just built");
         let inp = Inputs { frames, mask: frame_mask, flat };
-        self.net
-            .forward(cache, &step_input(&self.cfg, inp, vec![0], &self.device), false)
-            .mean
-            .into_data()
-            .iter::<f32>()
-            .collect()
+        let (mean, _) = self.net.act(cache, &step_input(&self.cfg, inp, vec![0], &self.device), false);
+        mean.into_data().iter::<f32>().collect()
     }
 
     /// Records the actor's attention at every step (GPT2 only), for [`Controller::attention`].
@@ -95,13 +91,14 @@ impl Controller for PolicyController {
     fn act(&mut self, env: &TrajectoryEnv, obs: &TrajObs) -> Vec<f32> {
         if self.cache.as_ref().is_none_or(|(v, _)| *v != obs.plan_version) {
             let tokens = env.policy_tokens();
-            let cache = self.net.prefill(&PlanBatch::new(&[tokens], 0, &self.device));
+            let cache = self.net.prefill_actor(&PlanBatch::new(&[tokens], 0, &self.device));
             self.cache = Some((obs.plan_version, cache));
         }
         let (_, cache) = self.cache.as_ref().expect("cache was just built");
         let inp = gather_inputs(self.cfg.model, std::slice::from_ref(env), std::slice::from_ref(obs));
-        let out = self.net.forward(cache, &step_input(&self.cfg, inp, vec![0], &self.device), self.record_attention);
-        if let Some(maps) = out.attention {
+        let (mean, attention) =
+            self.net.act(cache, &step_input(&self.cfg, inp, vec![0], &self.device), self.record_attention);
+        if let Some(maps) = attention {
             let weights = maps
                 .into_iter()
                 .map(|layer| {
@@ -112,7 +109,7 @@ impl Controller for PolicyController {
                 .collect();
             self.attention = Some(Attention { weights, plan_tokens: env.policy_tokens().len() });
         }
-        out.mean.into_data().iter::<f32>().collect()
+        mean.into_data().iter::<f32>().collect()
     }
 
     fn attention(&self) -> Option<&Attention> {

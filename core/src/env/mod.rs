@@ -6,6 +6,7 @@
 mod box_pusher;
 pub mod check;
 pub mod couch;
+pub mod drawer;
 pub mod stack;
 mod time_limit;
 

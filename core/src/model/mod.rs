@@ -12,7 +12,7 @@ pub mod policy;
 mod tests;
 
 pub use gpt2::{FrameBatch, Gpt2, KvCache, PlanBatch};
-pub use policy::{ActorCritic, PolicyCache, PolicyOutput};
+pub use policy::{ActorCritic, BodyCache, PolicyCache, PolicyOutput};
 
 use serde::{Deserialize, Serialize};
 

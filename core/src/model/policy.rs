@@ -141,10 +141,21 @@ impl ActorCritic {
         PolicyCache { actor: self.actor.prefill(plans), critic: self.critic.prefill(plans) }
     }
 
+    /// The actor's plan cache alone: acting needs no values, so a player or an evaluation
+    /// skips the critic's half of the work.
+    pub fn prefill_actor(&self, plans: &PlanBatch) -> BodyCache {
+        self.actor.prefill(plans)
+    }
+
+    /// Action means `[N, A]` against the actor's cached plans, with its attention if asked.
+    pub fn act(&self, cache: &BodyCache, input: &StepInput, attention: bool) -> (Tensor<2>, Option<AttentionMaps>) {
+        let (h, attention) = self.actor.step(cache, input, attention);
+        (tanh(self.actor_head.forward(h)), attention)
+    }
+
     /// Action means and values of N samples against cached plans.
     pub fn forward(&self, cache: &PolicyCache, input: &StepInput, attention: bool) -> PolicyOutput {
-        let (h, attention) = self.actor.step(&cache.actor, input, attention);
-        let mean = tanh(self.actor_head.forward(h));
+        let (mean, attention) = self.act(&cache.actor, input, attention);
         let (hv, _) = self.critic.step(&cache.critic, input, false);
         let n = hv.dims()[0];
         let value = self.critic_head.forward(hv).reshape([n]);

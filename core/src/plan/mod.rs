@@ -3,6 +3,7 @@
 
 pub mod box_pusher;
 pub mod couch;
+pub mod drawer;
 mod process;
 pub mod stack;
 

@@ -8,8 +8,10 @@ use crate::env::{BoxPusher, BoxPusherConfig, Dynamics, Env, EnvError, EnvSpec, I
 use crate::plan::{self, PlanConfig, PlanError, PlanFamily, StateLayout, box_pusher::AxisOrder};
 use crate::reward::RewardConfig;
 
+pub mod drawer;
 pub mod stack;
 
+pub use drawer::{DrawerBuild, DrawerTask};
 pub use stack::{Build, StackTask};
 
 /// Static facts about a task: what it is and the defaults its plans and reward use.
@@ -158,7 +160,7 @@ pub enum TaskError {
         /// The registered ids, comma-separated.
         known: String,
     },
-    /// A custom Block Stacking layout was malformed.
+    /// A custom Block Stacking layout or Open Drawer cabinet was malformed.
     #[error("bad layout: {0}")]
     Layout(String),
     /// The task has no such dynamics (only Box Pusher offers the reference's PhysX step).
@@ -191,6 +193,9 @@ pub fn task_ids() -> Vec<&'static str> {
         "stack-tower-6",
         "stack-pyramid-3",
         "stack-pyramid-4",
+        "drawer-train",
+        "drawer-unseen",
+        "drawer-two",
     ]
 }
 
@@ -201,6 +206,9 @@ pub fn make(id: &str) -> Result<Box<dyn TaskEnv>, TaskError> {
     }
     if let Some(build) = parse_stack(id) {
         return Ok(Box::new(StackTask::new(build?)));
+    }
+    if let Some(build) = drawer::parse(id) {
+        return Ok(Box::new(DrawerTask::new(build?)));
     }
     match id {
         "box-pusher" => Ok(Box::new(BoxPusherTask::new(false))),
