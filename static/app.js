@@ -6,6 +6,7 @@
 import init, { dream } from "/pkg/tr2_web.js";
 import uPlot from "./vendor/uplot/uPlot.esm.js";
 import { StackView } from "./stack3d.js";
+import { DrawerView } from "./drawer3d.js";
 
 const $ = (id) => document.getElementById(id);
 const world = $("world");
@@ -17,6 +18,7 @@ const NO_REPLAN = { on_final: false, lost_for: null, timeout: null, max_plans: 1
 // (Box Pusher 0.01 s, Couch and Block Stacking 0.05 s).
 const stepsPerSecond = () => (st.dt ? 1 / st.dt : null);
 let view3d = null; // created on the first Block Stacking episode (WebGL)
+let drawerView = null; // created on the first Open Drawer episode
 
 // The worker that owns the episode; `call` sends it one request and resolves with its reply.
 const sim = {
@@ -307,14 +309,26 @@ function render() {
   if (!cur) return;
   const f = cur.frame;
   const is3d = f.scene.kind === "stack";
-  world.classList.toggle("hidden", is3d);
+  const isDrawer = f.scene.kind === "drawer";
+  world.classList.toggle("hidden", is3d || isDrawer);
   $("world3d").classList.toggle("hidden", !is3d);
+  $("drawer3d").classList.toggle("hidden", !isDrawer);
   $("stack-tools").classList.toggle("hidden", !is3d);
   $("traj-export").classList.toggle("hidden", !is3d);
   // Stacking plans come from goal layouts, not 2-D sketches.
-  for (const el of document.querySelectorAll(".sketch-only")) el.classList.toggle("hidden", is3d);
+  for (const el of document.querySelectorAll(".sketch-only")) el.classList.toggle("hidden", is3d || isDrawer);
   if (is3d) {
     render3d(cur);
+    return;
+  }
+  if (isDrawer) {
+    if (!drawerView) drawerView = new DrawerView($("drawer3d"));
+    if (drawerView.staticOf !== st.staticScene) { drawerView.setStatic(st.staticScene); drawerView.staticOf = st.staticScene; }
+    const att = attentionOf(cur);
+    drawerView.update(f, att, heat);
+    renderStats(cur);
+    renderAttention(att);
+    renderTimeline();
     return;
   }
   drawScene(ctx, world, f.scene);
@@ -526,6 +540,30 @@ window.addEventListener("pointerup", (e) => {
   // The block lands where it is dropped; the core refuses a drop into another block.
   amend("intervene", { iv: { kind: "place", body: `block${block}`, xy: [to[0], to[1]] } })
     .catch((err) => showError(String(err.message || err)));
+});
+// Open Drawer: drag a drawer along its rail (x) to shut or open it; any other drag orbits.
+$("drawer3d").addEventListener("pointerdown", (e) => {
+  if (!drawerView || !st.live || st.replay) return;
+  const hit = drawerView.pickDrawer(e);
+  if (!hit) return;
+  drawerView.controls.enabled = false;
+  st.slide = { drawer: hit.drawer, grab: hit.at, open: scene().open[hit.drawer], busy: false };
+});
+window.addEventListener("pointermove", (e) => {
+  const sl = st.slide;
+  if (!sl || sl.busy) return;
+  const p = drawerView.planePoint(e, sl.grab[2]);
+  if (!p) return;
+  // The drawer's front goes where the grabbed point is dragged along x (0 is shut).
+  sl.busy = true;
+  amend("intervene", { iv: { kind: "place", body: `drawer${sl.drawer}`, xy: [-sl.open + (p[0] - sl.grab[0]), 0] } })
+    .catch((err) => showError(String(err.message || err)))
+    .finally(() => { sl.busy = false; });
+});
+window.addEventListener("pointerup", () => {
+  if (!st.slide) return;
+  st.slide = null;
+  drawerView.controls.enabled = true;
 });
 $("layout-toggle").onclick = () => {
   st.layoutMode = !st.layoutMode;
@@ -755,7 +793,7 @@ function drawLive() {
   const c = $("live"); const g = c.getContext("2d");
   const ev = st.liveRollout;
   if (!ev) return;
-  if (ev.scene.kind === "stack") {
+  if (ev.scene.kind === "stack" || ev.scene.kind === "drawer") {
     g.clearRect(0, 0, c.width, c.height);
     g.fillStyle = "#1d2330"; g.font = "12px system-ui";
     g.fillText(`epoch ${ev.epoch} · ${ev.success ? "success" : "no success"} — open it in the player (3-D)`, 8, c.height - 8);
@@ -876,14 +914,14 @@ window.tr2 = {
       chartPoints: st.chartData ? st.chartData[0].length : 0, selectedJob: st.selectedJob,
       box: cur?.scene.box, agent: cur?.scene.agent, goal: cur?.scene.goal, error: $("error").textContent,
       task: $("task").value, blocks: cur?.scene.blocks, current: cur?.scene.current, hand: cur?.scene.hand,
-      goals: st.staticScene?.goals, layout: st.layout, executable: cur?.scene.kind === "stack" ? executable().length : 0,
+      goals: st.staticScene?.goals, layout: st.layout, open: cur?.scene.open, target: cur?.scene.target, aabb: cur?.scene.aabb, executable: cur?.scene.kind === "stack" ? executable().length : 0,
       sketch: sketchPoints(),
     };
   },
   // The actions the player took this episode, for comparing with a native rollout.
   actions: () => (st.live ? sim.call("actions") : []),
   // Canvas pixels of a world point in the 3-D view (Block Stacking).
-  toPixels: (xyz) => view3d?.toPixels(xyz) ?? null,
+  toPixels: (xyz) => (scene()?.kind === "drawer" ? drawerView : view3d)?.toPixels(xyz) ?? null,
   loadEpisode,
 };
 

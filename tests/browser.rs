@@ -104,6 +104,26 @@ fn block_stacking_works_in_headless_chromium() {
 }
 
 #[test]
+fn open_drawer_works_in_headless_chromium() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let Some((chromium, e2e, pkg)) = browser_setup() else { return };
+    let seed = 3;
+    let mut env = TrajectoryEnv::new(task::make("drawer-train").unwrap(), TrajConfig::default());
+    let mut oracle = tr2_core::controller::oracle(env.task());
+    let native = run_episode(&mut env, oracle.as_mut(), seed, &EpisodeOptions::default()).unwrap();
+    let result = run_script(
+        "drawer.mjs",
+        &chromium,
+        &e2e,
+        pkg,
+        &[("SEED", seed.to_string()), ("ORACLE_DIGEST", native.digest.clone())],
+    );
+    eprintln!("open drawer in the browser: {result:#}");
+    assert_eq!(result["oracle_digest"], native.digest.as_str());
+    assert!(result["after_shut"].as_f64() < Some(0.03));
+}
+
+#[test]
 fn the_workbench_works_in_headless_chromium() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let Some((chromium, e2e, pkg)) = browser_setup() else { return };

@@ -302,6 +302,11 @@ pub const OBS_NAMES: [&str; OBS_DIM] = [
     "handle_max_z",
 ];
 
+/// An axis-aligned box: its centre (from a body's origin) and half-extents, metres.
+pub type Cuboid3 = ([f32; 3], [f32; 3]);
+
+/// Mass of each box of a handle, kg.
+const HANDLE_BOX_MASS: f32 = 0.05;
 /// Collision group of the pads: they touch drawers and the carcass, never each other.
 const PADS: Group = Group::GROUP_2;
 /// Collision group of the drawers: they slide inside the carcass without touching it.
@@ -310,6 +315,10 @@ const DRAWERS: Group = Group::GROUP_3;
 /// A drawer in the world.
 struct Slide {
     body: RigidBodyHandle,
+    /// Where the body's origin is when shut, and its boxes (centre from the origin, half-extents):
+    /// the front panel, then the handle's.
+    origin: [f32; 3],
+    boxes: Vec<Cuboid3>,
     /// Where its front panel's face is when shut (x), and the handle's AABB then.
     shut_aabb: [f32; 6],
     range: f32,
@@ -414,10 +423,12 @@ impl OpenDrawer {
                     .collision_groups(groups);
                 world.colliders.insert_with_parent(panel, body, &mut world.bodies);
                 let z = d.handle_z - d.height / 2.0;
-                for (centre, half) in handle_boxes(&d.handle, cfg.panel, z) {
+                let mut boxes = vec![([-p, 0.0, 0.0], [p, cab.width / 2.0 - 0.005, d.height / 2.0 - 0.002])];
+                boxes.extend(handle_boxes(&d.handle, cfg.panel, z));
+                for &(centre, half) in &boxes[1..] {
                     let c = ColliderBuilder::cuboid(half[0], half[1], half[2])
                         .translation(Vector::new(centre[0], centre[1], centre[2]))
-                        .mass(0.05)
+                        .mass(HANDLE_BOX_MASS)
                         .friction(1.0)
                         .collision_groups(groups);
                     world.colliders.insert_with_parent(c, body, &mut world.bodies);
@@ -425,8 +436,7 @@ impl OpenDrawer {
                 // Coulomb friction as a velocity motor holding the slide still with at most the
                 // friction force (rapier joints have no friction of their own); viscous damping is
                 // added as a force each sub-step.
-                let friction =
-                    d.friction * (cfg.drawer_mass + 0.05 * handle_boxes(&d.handle, cfg.panel, z).len() as f32) * 9.81;
+                let friction = d.friction * (cfg.drawer_mass + HANDLE_BOX_MASS * (boxes.len() - 1) as f32) * 9.81;
                 let joint = PrismaticJointBuilder::new(Vector::new(-1.0, 0.0, 0.0))
                     .local_anchor1(Vector::new(-cab.depth / 2.0, 0.0, origin.z - cab.height / 2.0))
                     .local_anchor2(Vector::ZERO)
@@ -440,6 +450,8 @@ impl OpenDrawer {
                 let [lo, hi] = handle_aabb(&d.handle, cfg.panel, origin.z + z);
                 Slide {
                     body,
+                    origin: [origin.x, origin.y, origin.z],
+                    boxes,
                     shut_aabb: [lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]],
                     range: d.range,
                     damping: d.damping,
@@ -534,6 +546,12 @@ impl OpenDrawer {
         b
     }
 
+    /// Drawer `i`'s boxes for drawing: where its origin is when shut, and each box's centre from
+    /// there and half-extents (the front panel first, then the handle's).
+    pub fn drawer_shape(&self, i: usize) -> ([f32; 3], &[Cuboid3]) {
+        (self.slides[i].origin, &self.slides[i].boxes)
+    }
+
     /// Whether both pads touch drawer `i` (its panel or handle).
     pub fn grasping(&self, i: usize) -> bool {
         let body = self.slides[i].body;
@@ -592,7 +610,7 @@ impl OpenDrawer {
 
 /// The boxes of a handle (centre relative to the drawer body's origin, half-extents), the
 /// handle's centre `z` above or below the origin.
-fn handle_boxes(h: &Handle, panel: f32, z: f32) -> Vec<([f32; 3], [f32; 3])> {
+fn handle_boxes(h: &Handle, panel: f32, z: f32) -> Vec<Cuboid3> {
     match *h {
         Handle::Bar { length, thickness, standoff } => {
             let t = thickness / 2.0;

@@ -262,7 +262,16 @@ impl TaskEnv for DrawerTask {
         let e = self.env();
         let cfg = e.config();
         let mut scene = self.scene_dynamic();
-        scene["cabinet"] = serde_json::to_value(&e.layout().cabinet).unwrap_or_default();
+        let cabinet = &e.layout().cabinet;
+        scene["carcass"] =
+            serde_json::json!({ "width": cabinet.width, "depth": cabinet.depth, "height": cabinet.height });
+        let drawers: Vec<serde_json::Value> = (0..e.drawers())
+            .map(|i| {
+                let (origin, boxes) = e.drawer_shape(i);
+                serde_json::json!({ "origin": origin, "boxes": boxes, "handle": cabinet.drawers[i].handle.kind() })
+            })
+            .collect();
+        scene["drawers"] = drawers.into();
         scene["panel"] = cfg.panel.into();
         scene["pad_half"] = serde_json::json!(cfg.pad_half);
         scene["targets"] = serde_json::json!(e.layout().targets);
