@@ -39,7 +39,9 @@ pub struct DrawerConfig {
     pub hand_low: [f32; 3],
     /// Upper corner of the box the grasp site stays in.
     pub hand_high: [f32; 3],
-    /// Physics steps per control step.
+    /// Physics steps per control step: 100 Hz physics (the reference runs 500 Hz). 10 sub-steps
+    /// measured the same oracle success (100% / 100% on drawer-train / drawer-unseen, 128
+    /// episodes) at half the speed (5.8k against 11.9k steps/s).
     pub substeps: usize,
     /// Control period, seconds (20 Hz, as the reference).
     pub dt: f32,
@@ -63,7 +65,7 @@ impl Default for DrawerConfig {
             panel: 0.02,
             hand_low: [-0.9, -0.6, 0.05],
             hand_high: [0.05, 0.6, 0.9],
-            substeps: 10,
+            substeps: 5,
             dt: 0.05,
             open_extent: 0.9,
             still_speed: 0.1,

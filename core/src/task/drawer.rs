@@ -365,7 +365,7 @@ mod tests {
 
     /// The oracle's episode on drawer-train seed 7, as `tr2 rollout --task drawer-train --seed 7`
     /// reports it: a change to the env, the planner or the oracle shows here.
-    const GOLDEN_ORACLE: &str = "e4369a8d265d1a14e2038ea5a7cd978d7f43e2cd9cdc2ec56f889d77da95416b";
+    const GOLDEN_ORACLE: &str = "0292a6a1d980b87bec14c0cb0b0a1149568a2e3ed81c6d9cc6ec77f57ad60a43";
 
     #[test]
     fn golden_digest_of_the_oracle_episode() {
