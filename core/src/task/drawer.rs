@@ -242,15 +242,12 @@ impl TaskEnv for DrawerTask {
         let e = self.env();
         e.hand().iter().chain(&e.handle_aabb(e.target())).copied().collect()
     }
+    /// The handle's AABB where the heuristic plan leaves it (pulled to about 0.95 of the range).
     fn goal(&self) -> Vec<f32> {
-        // The handle's AABB with its drawer pulled to the plans' extent.
-        let e = self.env();
-        let t = e.target();
-        let mut b = e.handle_aabb(t);
-        let pull = drawer_plan::PULL_TO * e.layout().cabinet.drawers[t].range - e.opening(t);
-        b[0] -= pull;
-        b[3] -= pull;
-        b.to_vec()
+        match drawer_plan::open(&self.scene_for_plan()) {
+            Ok(plan) => plan[plan.len() - 1][3..].to_vec(),
+            Err(_) => self.high_level_state()[3..].to_vec(),
+        }
     }
     fn plan(&self, _variant: usize) -> Result<Vec<Vec<f32>>, PlanError> {
         drawer_plan::open(&self.scene_for_plan())
@@ -304,11 +301,7 @@ impl TaskEnv for DrawerTask {
     fn intervene(&mut self, iv: &Intervention) -> Result<(), EnvError> {
         iv.check()?;
         let e = self.env.inner_mut();
-        let n = e.drawers();
-        let Some(i) = iv.body().strip_prefix("drawer").and_then(|s| s.parse::<usize>().ok()).filter(|&i| i < n) else {
-            let known: Vec<String> = (0..n).map(|i| format!("drawer{i}")).collect();
-            return Err(EnvError::UnknownBody { name: iv.body().into(), known: known.join(", ") });
-        };
+        let i = super::indexed_body(iv, "drawer", e.drawers())?;
         match iv {
             Intervention::Place { xy, .. } => e.set_opening(i, -xy[0]),
             Intervention::Impulse { impulse, .. } => {

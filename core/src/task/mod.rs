@@ -107,6 +107,15 @@ pub trait TaskEnv: Env {
     fn as_any(&self) -> &dyn std::any::Any;
 }
 
+/// The index `i` of a body named `<prefix><i>` with `i < n` (`block2`, `drawer0`), or the
+/// refusal that lists the movable bodies.
+pub(crate) fn indexed_body(iv: &Intervention, prefix: &str, n: usize) -> Result<usize, EnvError> {
+    iv.body().strip_prefix(prefix).and_then(|s| s.parse::<usize>().ok()).filter(|&i| i < n).ok_or_else(|| {
+        let known: Vec<String> = (0..n).map(|i| format!("{prefix}{i}")).collect();
+        EnvError::UnknownBody { name: iv.body().into(), known: known.join(", ") }
+    })
+}
+
 /// Where a scripted intervention puts the object it knocks off.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]

@@ -460,11 +460,7 @@ impl TaskEnv for StackTask {
     fn intervene(&mut self, iv: &Intervention) -> Result<(), EnvError> {
         iv.check()?;
         let e = self.env.inner_mut();
-        let Some(i) = iv.body().strip_prefix("block").and_then(|n| n.parse::<usize>().ok()).filter(|&i| i < e.active())
-        else {
-            let known: Vec<String> = (0..e.active()).map(|i| format!("block{i}")).collect();
-            return Err(EnvError::UnknownBody { name: iv.body().into(), known: known.join(", ") });
-        };
+        let i = super::indexed_body(iv, "block", e.active())?;
         match iv {
             Intervention::Place { xy, .. } => {
                 // A block dropped into another would be pushed out by the solver at any speed.
