@@ -47,6 +47,71 @@ pub fn env_steps_per_second(seconds: f64) -> Result<BTreeMap<String, f64>> {
     Ok(rates)
 }
 
+/// Block Stacking's physics variants: (sub-steps per control step, solver iterations). The first is
+/// the env's own; each other one changes one constant.
+pub const STACK_VARIANTS: [(usize, usize); 5] = [(25, 4), (25, 2), (15, 4), (10, 4), (5, 4)];
+
+/// What each Block Stacking physics variant costs and buys, measured in this run: env steps/s on
+/// one core (as `tr2 bench env`), and the success on `stack-tower-4` of the scripted oracle and of
+/// `policy` (the shipped checkpoint), `episodes` episodes from `seed` each, deterministic.
+pub fn stack_physics_figures(
+    policy: &std::path::Path,
+    episodes: usize,
+    seed: u64,
+    seconds: f64,
+    device: &Device,
+) -> Result<BTreeMap<String, f64>> {
+    use tr2_core::controller::{Controller, PolicyController, oracle};
+    use tr2_core::env::Env;
+    use tr2_core::env::stack::StackConfig;
+    use tr2_core::model::checkpoint::Checkpoint;
+    use tr2_core::rollout::{EpisodeOptions, run_episode};
+    use tr2_core::task::{Build, StackTask};
+    use tr2_core::traj_env::{TrajConfig, TrajectoryEnv};
+
+    let ck = Checkpoint::load(policy, device)?;
+    let (net, model) = (ck.net, ck.header.model.clone());
+    let make = |cfg: &StackConfig| StackTask::with_config(Build::Tower(4), cfg.clone());
+    let mut m = BTreeMap::new();
+    for (substeps, iterations) in STACK_VARIANTS {
+        let cfg = StackConfig { substeps, solver_iterations: iterations, ..StackConfig::default() };
+        let name = format!("sub{substeps}_it{iterations}");
+        let mut env = make(&cfg);
+        let act_dim = env.spec().action.dim();
+        env.reset(0);
+        let (mut steps, start) = (0u64, Instant::now());
+        let mut action = vec![0.0f32; act_dim];
+        while start.elapsed().as_secs_f64() < seconds {
+            for (i, a) in action.iter_mut().enumerate() {
+                *a = (((steps as usize) * 7 + i * 3) % 21) as f32 / 10.0 - 1.0;
+            }
+            let r = env.step(&action)?;
+            steps += 1;
+            if r.terminated || r.truncated {
+                env.reset(steps);
+            }
+        }
+        m.insert(format!("{name}_steps_per_s"), steps as f64 / start.elapsed().as_secs_f64());
+        let rate =
+            |traj: TrajConfig, controller: &mut dyn FnMut(&TrajectoryEnv) -> Box<dyn Controller>| -> Result<f64> {
+                let mut solved = 0;
+                for i in 0..episodes as u64 {
+                    let mut env = TrajectoryEnv::new(Box::new(make(&cfg)), traj.clone());
+                    let mut c = controller(&env);
+                    solved += run_episode(&mut env, c.as_mut(), seed.wrapping_add(i), &EpisodeOptions::default())?
+                        .success as usize;
+                }
+                Ok(solved as f64 / episodes as f64)
+            };
+        m.insert(format!("{name}_oracle_success"), rate(TrajConfig::default(), &mut |env| oracle(env.task()))?);
+        let policy_rate = rate(TrajConfig::for_policy(&model), &mut |_| {
+            Box::new(PolicyController::new(net.clone(), model.clone(), device))
+        })?;
+        m.insert(format!("{name}_policy_success"), policy_rate);
+    }
+    Ok(m)
+}
+
 /// Median wall-clock milliseconds of `f` over `iters` runs, after `warmup` runs.
 fn median_ms(warmup: usize, iters: usize, mut f: impl FnMut()) -> f64 {
     for _ in 0..warmup {

@@ -285,6 +285,22 @@ enum BenchKind {
         #[arg(long, default_value_t = 3)]
         rounds: usize,
     },
+    /// Block Stacking's physics variants (fewer sub-steps, fewer solver iterations): env steps/s
+    /// and what the oracle and the shipped policy solve on stack-tower-4 with each.
+    Stack {
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+        /// Episodes per variant and controller.
+        #[arg(long, default_value_t = 64)]
+        episodes: usize,
+        /// First episode seed (the report's range: no choice touched it).
+        #[arg(long, default_value_t = crate::report::REPORT_SEED)]
+        seed: u64,
+        /// Seconds of stepping per variant for the steps/s figure.
+        #[arg(long, default_value_t = 2.0)]
+        seconds: f64,
+    },
     /// Policy step latency (cached vs uncached) and update throughput (shared vs unshared prefix).
     Model {
         /// Print one JSON object.
@@ -445,6 +461,15 @@ where
                 "--viewers, --epochs and --rounds must be positive"
             );
             print_figures(&crate::bench::viewer_figures(viewers, epochs, rounds)?, json, out)
+        }
+        Some(Command::Bench { what: BenchKind::Stack { json, episodes, seed, seconds } }) => {
+            anyhow::ensure!(episodes > 0, "--episodes must be positive");
+            let models = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../static/models"));
+            let reg = crate::registry::Registry::load(&models)?;
+            let policy = reg.default.get("stack").context("the registry names no default stack policy")?;
+            let figures =
+                crate::bench::stack_physics_figures(&models.join(policy), episodes, seed, seconds, &crate::device())?;
+            print_figures(&figures, json, out)
         }
         Some(Command::Bench { what: BenchKind::Model { json } }) => {
             print_figures(&crate::bench::model_figures(&crate::device()), json, out)

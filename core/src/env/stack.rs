@@ -45,6 +45,9 @@ pub struct StackConfig {
     pub table_half: f32,
     /// Physics steps per control step (500 Hz physics, 20 Hz control).
     pub substeps: usize,
+    /// Rapier's solver iterations per physics step (its default, 4).
+    #[serde(default = "default_solver_iterations")]
+    pub solver_iterations: usize,
     /// Control period, seconds.
     pub dt: f32,
     /// Distance within which rapier keeps a speculative contact, metres (its default is 0.02,
@@ -74,11 +77,16 @@ impl Default for StackConfig {
             hand_high: [0.45, 0.45, 0.65],
             table_half: 0.6,
             substeps: 25,
+            solver_iterations: default_solver_iterations(),
             dt: 0.05,
             prediction_distance: 0.002,
             contact_recycling: false,
         }
     }
+}
+
+fn default_solver_iterations() -> usize {
+    4
 }
 
 /// One episode's scene as plain data: where each block is to go and where it appears.
@@ -207,6 +215,7 @@ impl Stack {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -9.81);
         world.integration_parameters.dt = cfg.dt / cfg.substeps as f32;
+        world.integration_parameters.num_solver_iterations = cfg.solver_iterations;
         // length_unit is 1, so the normalised distance is in metres.
         world.integration_parameters.normalized_prediction_distance = cfg.prediction_distance;
         world.integration_parameters.contact_recycling = cfg.contact_recycling;

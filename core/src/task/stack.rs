@@ -162,7 +162,11 @@ pub struct StackTask {
 impl StackTask {
     /// The task for `build`.
     pub fn new(build: Build) -> Self {
-        let cfg = StackConfig::default();
+        Self::with_config(build, StackConfig::default())
+    }
+
+    /// The task for `build` on other physics constants (the physics benchmark's variants).
+    pub fn with_config(build: Build, cfg: StackConfig) -> Self {
         let (id, description, max_steps) = match &build {
             Build::Train => (
                 "stack-train".to_string(),
