@@ -158,6 +158,9 @@ pub struct TrajectoryEnv {
     plan: ProcessedPlan,
     plan_version: u64,
     plans_made: usize,
+    /// The family and draw of the plan being followed: a multi-part build plans its next part
+    /// from the same family.
+    drawn: (PlanFamily, u64),
     /// The task's part and knock count when the plan was made (see [`TaskEnv::part`]).
     planned_for: (usize, usize),
     matcher: MatchState,
@@ -192,6 +195,7 @@ impl TrajectoryEnv {
             plan: placeholder,
             plan_version: 0,
             plans_made: 0,
+            drawn: (PlanFamily::Heuristic, 0),
             planned_for: (0, 0),
             matcher: MatchState::default(),
             unmatched: 0,
@@ -284,6 +288,7 @@ impl TrajectoryEnv {
     pub fn reset_drawn(&mut self, seed: u64, family: PlanFamily, draw: u64) -> Result<TrajObs, PlanError> {
         self.obs = self.task.reset(seed);
         let raw = self.task.plan_drawn(family, draw)?;
+        self.drawn = (family, draw);
         self.plans_made = 0;
         self.install_plan(&raw, true)?;
         self.over = false;
@@ -294,6 +299,7 @@ impl TrajectoryEnv {
     pub fn reset_with_sketch(&mut self, seed: u64, sketch: &[[f32; 2]]) -> Result<TrajObs, PlanError> {
         self.obs = self.task.reset(seed);
         let raw = self.task.plan_from_sketch(sketch)?;
+        self.drawn = (PlanFamily::Heuristic, 0);
         self.plans_made = 0;
         self.install_plan(&raw, true)?;
         self.over = false;
@@ -308,6 +314,7 @@ impl TrajectoryEnv {
     /// Re-plans from f(current low-level state) with a plan of `family`.
     pub fn replan_drawn(&mut self, family: PlanFamily, draw: u64) -> Result<TrajObs, PlanError> {
         let raw = self.task.plan_drawn(family, draw)?;
+        self.drawn = (family, draw);
         self.install_plan(&raw, true)?;
         Ok(self.observe())
     }
@@ -420,7 +427,10 @@ impl TrajectoryEnv {
         if !success && self.task.advance_part(&self.plan.full[self.plan.full.len() - 1]) {
             // The next part of a multi-part build: a fresh plan for the next block, from here.
             // It is part of the same plan, so it does not count as a re-plan.
-            let raw = self.task.plan(0).map_err(|e| EnvError::NextPart(e.to_string()))?;
+            // Each part draws its own shape of the episode's family (the heuristic's is the same).
+            let (family, draw) = self.drawn;
+            let draw = draw.wrapping_add(self.task.part() as u64);
+            let raw = self.task.plan_drawn(family, draw).map_err(|e| EnvError::NextPart(e.to_string()))?;
             self.obs = self.task.observe();
             self.install_plan(&raw, false).map_err(|e| EnvError::NextPart(e.to_string()))?;
             obs = self.obs.clone();

@@ -4,7 +4,9 @@
 //!
 //! High-level state: `[hand x, y, z, block x, y, z]`.
 
-use super::StateLayout;
+use rand::RngExt;
+
+use super::{PlanFamily, StateLayout};
 
 /// The high-level state layout: hand xyz (agent part), then block xyz (world part).
 pub fn layout(table_half: f32) -> StateLayout {
@@ -81,6 +83,75 @@ pub fn pick_place(hand: [f32; 3], block: [f32; 3], goal: [f32; 3], home: [f32; 3
     ]
 }
 
+/// A pick-and-place of a non-heuristic `family` (not in the reference; issue 32's plan shapes):
+/// the same grasp and release as [`pick_place`], with other ways between them. `draw` seeds the
+/// shape; the heuristic's draw is ignored, as the heuristic has one variant.
+/// - `line`: no travel height: the hand goes straight to above the block, and the carry goes in one
+///   straight line from the lift to above the goal.
+/// - `bend`: approach and above-goal heights drawn per plan (0.12–0.45 m, 0.03–0.3 m above the
+///   release), and a carry through one random waypoint up to 0.15 m off the straight path.
+/// - `arc` (held out): the carry is an arc in the vertical plane whose apex rises 0.05–0.25 m above
+///   the higher of its ends.
+pub fn drawn(
+    family: PlanFamily,
+    draw: u64,
+    hand: [f32; 3],
+    block: [f32; 3],
+    goal: [f32; 3],
+    home: [f32; 3],
+    h: &Heights,
+) -> Vec<Vec<f32>> {
+    let mut rng = crate::rng(draw ^ (family as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
+    let s = |hand: [f32; 3], block: [f32; 3]| vec![hand[0], hand[1], hand[2], block[0], block[1], block[2]];
+    let carried = |hand: [f32; 3]| [hand[0], hand[1], hand[2] - h.grasp];
+    let grasp = [block[0], block[1], block[2] + h.grasp];
+    let release = [goal[0], goal[1], goal[2] + h.release];
+    // Clear of any tower the block passes: the grasp plus 5 cm, as the heuristic.
+    let floor = block[2] + h.grasp + 0.05;
+    let (above_block, above_goal_dz) = match family {
+        PlanFamily::Heuristic => return pick_place(hand, block, goal, home, h),
+        PlanFamily::Line => ([block[0], block[1], floor], h.above_goal),
+        PlanFamily::Bend | PlanFamily::Arc => {
+            ([block[0], block[1], rng.random_range(0.12f32..0.45).max(floor)], rng.random_range(0.03f32..0.3))
+        }
+    };
+    let above_goal = [goal[0], goal[1], release[2] + above_goal_dz];
+    let mut plan = vec![s(hand, block)];
+    if family == PlanFamily::Bend {
+        plan.push(s([hand[0], hand[1], above_block[2].max(hand[2])], block));
+    }
+    plan.push(s(above_block, block));
+    plan.push(s(grasp, block));
+    plan.push(s(above_block, carried(above_block)));
+    match family {
+        PlanFamily::Bend => {
+            let t = rng.random_range(0.3f32..0.7);
+            let mid: [f32; 3] = std::array::from_fn(|i| above_block[i] + t * (above_goal[i] - above_block[i]));
+            let off =
+                [rng.random_range(-0.15f32..0.15), rng.random_range(-0.15f32..0.15), rng.random_range(0.0f32..0.1)];
+            let via = [mid[0] + off[0], mid[1] + off[1], mid[2] + off[2]];
+            plan.push(s(via, carried(via)));
+        }
+        PlanFamily::Arc => {
+            let apex = above_block[2].max(above_goal[2]) + rng.random_range(0.05f32..0.25);
+            for k in 1..8 {
+                let t = k as f32 / 8.0;
+                let lift = (std::f32::consts::PI * t).sin();
+                let base: [f32; 3] = std::array::from_fn(|i| above_block[i] + t * (above_goal[i] - above_block[i]));
+                let p = [base[0], base[1], base[2] + lift * (apex - base[2]).max(0.0)];
+                plan.push(s(p, carried(p)));
+            }
+        }
+        _ => {}
+    }
+    plan.push(s(above_goal, carried(above_goal)));
+    plan.push(s(release, goal));
+    plan.push(s(above_goal, goal));
+    plan.push(s([home[0], home[1], above_goal[2].max(home[2])], goal));
+    plan.push(s(home, goal));
+    plan
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -99,5 +170,28 @@ mod tests {
         let plan = ProcessedPlan::new(&p, &layout(0.6), &PlanConfig { epsilon: 0.04, stride: 2, max_len: 55 }).unwrap();
         assert!(plan.tokens.len() <= 55);
         assert!(plan.full.len() > 20);
+    }
+
+    #[test]
+    fn every_family_grasps_and_releases_where_the_heuristic_does() {
+        let (hand, block, goal, home) = ([-0.05, 0.02, 0.3], [0.0, -0.1, 0.02], [0.07, 0.05, 0.06], [-0.1, 0.0, 0.25]);
+        let h = Heights::test(TOWER_RELEASE);
+        let heuristic = pick_place(hand, block, goal, home, &h);
+        let at = |p: &[Vec<f32>], z: f32, b: [f32; 3]| p.iter().any(|s| (s[2] - z).abs() < 1e-6 && s[3..] == b);
+        for family in PlanFamily::ALL {
+            for draw in 0..8 {
+                let p = drawn(family, draw, hand, block, goal, home, &h);
+                assert!(at(&p, block[2] + h.grasp, block), "{family} grasps at the block");
+                assert!(at(&p, goal[2] + h.release, goal), "{family} releases on the goal");
+                assert_eq!(p.last(), heuristic.last(), "{family} ends home");
+                assert!(p.iter().all(|s| s.len() == 6 && s.iter().all(|v| v.is_finite())));
+                // Never below the grasp height while carrying (the carried block would hit the table).
+                assert!(p.iter().all(|s| s[5] >= block[2].min(goal[2]) - 1e-6), "{family}");
+            }
+        }
+        assert_ne!(
+            drawn(PlanFamily::Arc, 1, hand, block, goal, home, &h),
+            drawn(PlanFamily::Arc, 2, hand, block, goal, home, &h)
+        );
     }
 }

@@ -8,7 +8,7 @@ use super::{KnockTo, TaskEnv, TaskInfo};
 use crate::env::stack::{Stack, StackConfig, StackLayout, dist3};
 use crate::env::{Env, EnvError, EnvSpec, Intervention, StepResult, TimeLimit};
 use crate::plan::stack::{self as stack_plan, Heights, PYRAMID_RELEASE, TOWER_RELEASE};
-use crate::plan::{PlanConfig, PlanError};
+use crate::plan::{PlanConfig, PlanError, PlanFamily};
 use crate::reward::RewardConfig;
 
 /// Where the hand starts and each plan part ends (the arm's rest pose, clear of every goal).
@@ -417,6 +417,11 @@ impl TaskEnv for StackTask {
         let e = self.env();
         let c = e.current();
         Ok(stack_plan::pick_place(e.hand(), e.block(c), e.layout().goals[c], self.home, &self.heights))
+    }
+    fn plan_drawn(&self, family: PlanFamily, draw: u64) -> Result<Vec<Vec<f32>>, PlanError> {
+        let e = self.env();
+        let c = e.current();
+        Ok(stack_plan::drawn(family, draw, e.hand(), e.block(c), e.layout().goals[c], self.home, &self.heights))
     }
     fn plan_from_sketch(&self, _sketch: &[[f32; 2]]) -> Result<Vec<Vec<f32>>, PlanError> {
         // A top-down 2-D sketch cannot say when the hand goes down to grasp; the workbench builds
