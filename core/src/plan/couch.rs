@@ -1,7 +1,9 @@
 //! Couch Moving's abstract side: the couch is a point mass walking the maze's
 //! path through every corner (reference §2.2), in world units.
 
-use super::{PlanError, StateLayout, validate_points};
+use rand::RngExt;
+
+use super::{PlanError, PlanFamily, StateLayout, validate_points};
 use crate::env::couch::{GRID, Maze, UNIT, cell_to_world, to_cell};
 
 /// The high-level state: the couch's offset-corrected position.
@@ -28,6 +30,11 @@ fn walk(from: [f32; 2], to: [f32; 2], out: &mut Vec<Vec<f32>>) -> Result<(), Pla
 /// The heuristic plan from `at` (world units): join the maze path at its nearest point and walk
 /// every remaining corner to the end. From the start, this is the reference's full path.
 pub fn heuristic(maze: &Maze, at: [f32; 2]) -> Result<Vec<Vec<f32>>, PlanError> {
+    walk_through(at, &waypoints(maze, at))
+}
+
+/// The waypoints of the heuristic from `at`: where it joins the path, then every corner ahead.
+fn waypoints(maze: &Maze, at: [f32; 2]) -> Vec<[f32; 2]> {
     let mut corners = vec![cell_to_world(maze.start())];
     corners.extend(maze.path[1..].iter().map(|&c| cell_to_world(c)));
     // The nearest point on the path polyline (the later one on ties), and the segment it lies on.
@@ -43,14 +50,67 @@ pub fn heuristic(maze: &Maze, at: [f32; 2]) -> Result<Vec<Vec<f32>>, PlanError> 
             (best, seg, near) = (d, i, p);
         }
     }
+    std::iter::once(near).chain(corners[seg + 1..].iter().copied()).collect()
+}
+
+/// The plan that starts at `at` and walks through `points` in one-cell steps.
+fn walk_through(at: [f32; 2], points: &[[f32; 2]]) -> Result<Vec<Vec<f32>>, PlanError> {
     let mut out = vec![at.to_vec()];
-    walk(at, near, &mut out)?;
-    let mut from = near;
-    for &c in &corners[seg + 1..] {
-        walk(from, c, &mut out)?;
-        from = c;
+    let mut from = at;
+    for &p in points {
+        walk(from, p, &mut out)?;
+        from = p;
     }
     Ok(out)
+}
+
+/// A plan of a non-heuristic `family` from `at` (not in the reference; issue 32's plan shapes),
+/// through the heuristic's corners reshaped inside the free cells around them: `line` hugs one
+/// side of the corridors (all corners shifted by up to a quarter cell), `bend` cuts every corner
+/// (a chamfer from half to one cell before it to as far after), `arc` (held out) rounds every
+/// corner (a quadratic arc of that size). The plan still ends on the maze's last cell. `draw`
+/// seeds the shape.
+pub fn drawn(maze: &Maze, at: [f32; 2], family: PlanFamily, draw: u64) -> Result<Vec<Vec<f32>>, PlanError> {
+    let mut rng = crate::rng(draw ^ (family as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
+    let points = waypoints(maze, at);
+    let n = points.len();
+    let unit_dir = |a: [f32; 2], b: [f32; 2]| {
+        let d = [b[0] - a[0], b[1] - a[1]];
+        let l = (d[0] * d[0] + d[1] * d[1]).sqrt().max(1e-9);
+        [d[0] / l, d[1] / l]
+    };
+    let shaped: Vec<[f32; 2]> = match family {
+        PlanFamily::Heuristic => points,
+        PlanFamily::Line => {
+            let q = 0.25 * UNIT;
+            let off = [rng.random_range(-q..=q), rng.random_range(-q..=q)];
+            (0..n).map(|i| if i + 1 < n { [points[i][0] + off[0], points[i][1] + off[1]] } else { points[i] }).collect()
+        }
+        PlanFamily::Bend | PlanFamily::Arc => {
+            let mut out = vec![points[0]];
+            for i in 1..n {
+                if i + 1 == n {
+                    out.push(points[i]);
+                    break;
+                }
+                let (prev, c, next) = (points[i - 1], points[i], points[i + 1]);
+                let (u1, u2) = (unit_dir(prev, c), unit_dir(c, next));
+                let r = rng.random_range(0.5f32..=1.0) * UNIT;
+                let (a, b) = ([c[0] - u1[0] * r, c[1] - u1[1] * r], [c[0] + u2[0] * r, c[1] + u2[1] * r]);
+                if family == PlanFamily::Bend {
+                    out.extend([a, b]);
+                } else {
+                    for k in 0..=4 {
+                        let t = k as f32 / 4.0;
+                        let w = [(1.0 - t) * (1.0 - t), 2.0 * t * (1.0 - t), t * t];
+                        out.push([w[0] * a[0] + w[1] * c[0] + w[2] * b[0], w[0] * a[1] + w[1] * c[1] + w[2] * b[1]]);
+                    }
+                }
+            }
+            out
+        }
+    };
+    walk_through(at, &shaped)
 }
 
 /// A person's sketch (world units) walked in one-cell steps of arc length, so that the stroke's
@@ -101,6 +161,27 @@ mod tests {
         for &corner in &m.path[1..] {
             let c = cell_to_world(corner);
             assert!(plan.iter().any(|p| (p[0] - c[0]).abs() + (p[1] - c[1]).abs() < 1e-5));
+        }
+    }
+
+    #[test]
+    fn every_family_stays_in_free_cells_and_ends_where_the_heuristic_does() {
+        for seed in 0..16 {
+            let m = Maze::generate(&MazeConfig { corners: 4, min_len: 12, max_len: 19 }, seed);
+            let start = cell_to_world(m.start());
+            let end = heuristic(&m, start).unwrap().last().unwrap().clone();
+            for family in PlanFamily::ALL {
+                let plan = drawn(&m, start, family, seed).unwrap();
+                let last = plan.last().unwrap();
+                assert!((last[0] - end[0]).abs() + (last[1] - end[1]).abs() < 1e-5, "{family}: {last:?} vs {end:?}");
+                for p in &plan {
+                    let c = to_cell([p[0], p[1]]);
+                    assert!(
+                        m.is_free(c[0].round() as i32, c[1].round() as i32),
+                        "{family} seed {seed}: {p:?} in a wall"
+                    );
+                }
+            }
         }
     }
 

@@ -476,6 +476,9 @@ impl TaskEnv for CouchTask {
     fn plan(&self, _variant: usize) -> Result<Vec<Vec<f32>>, PlanError> {
         plan::couch::heuristic(self.env().maze(), self.env().position())
     }
+    fn plan_drawn(&self, family: PlanFamily, draw: u64) -> Result<Vec<Vec<f32>>, PlanError> {
+        plan::couch::drawn(self.env().maze(), self.env().position(), family, draw)
+    }
     fn plan_from_sketch(&self, sketch: &[[f32; 2]]) -> Result<Vec<Vec<f32>>, PlanError> {
         plan::couch::from_sketch(self.env().maze(), sketch)
     }
