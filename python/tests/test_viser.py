@@ -26,14 +26,21 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def test_the_viewer_serves_the_scene_over_its_websocket():
+SCENES = {
+    "stack-tower-2": (b"/table", b"/goals/0", b"/blocks/0", b"/hand", b"/plan/hand", b"/plan/tokens", b"/drag/block0"),
+    "drawer-train": (b"/carcass", b"/drawers/0/box0", b"/pad_top", b"/plan/hand", b"/plan/object", b"/drag/drawer0"),
+}
+
+
+@pytest.mark.parametrize("task", sorted(SCENES))
+def test_the_viewer_serves_the_scene_over_its_websocket(task):
     port = free_port()
     proc = subprocess.Popen(
-        [sys.executable, "-m", "tr2.viser", "--task", "stack-tower-2", "--port", str(port), "--autoplay", "--fps", "50"],
+        [sys.executable, "-m", "tr2.viser", "--task", task, "--port", str(port), "--autoplay", "--fps", "50"],
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
     )
-    names = (b"/table", b"/goals/0", b"/blocks/0", b"/hand", b"/plan/hand", b"/plan/tokens", b"/drag/block0")
+    names = SCENES[task]
     try:
         received = b""
         deadline = time.time() + 60

@@ -27,12 +27,8 @@ MODELS = Path(__file__).resolve().parents[2] / "static" / "models"
 
 
 def family(task: str) -> str:
-    """The registry's task family of a task id."""
-    if task.startswith("box-pusher"):
-        return "box-pusher"
-    if task.startswith("couch"):
-        return "couch"
-    return "stack"
+    """The registry's task family of a task id (as `server/src/registry.rs` names them); other ids are their own."""
+    return next((f for f in ("box-pusher", "couch", "stack", "drawer") if task.startswith(f)), task)
 
 
 def default_checkpoint(task: str, models: Path = MODELS) -> str | None:
@@ -90,6 +86,20 @@ class Viewer:
             self.handles["agent"] = sc.add_box("/agent", color=(60, 110, 220), dimensions=(2 * h,) * 3)
             self.handles["box"] = sc.add_box("/box", color=(230, 150, 40), dimensions=(2 * h,) * 3)
             self._add_gizmo("box", (*s["box"], h))
+        elif self.kind == "drawer":
+            c = s["carcass"]
+            sc.add_box("/floor", color=(235, 235, 235), dimensions=(3.0, 3.0, 0.01), position=(-0.4, 0, -0.005))
+            sc.add_box("/carcass", color=(176, 141, 103), dimensions=(c["depth"], c["width"], c["height"]),
+                       position=(c["depth"] / 2, 0, c["height"] / 2))
+            for i, d in enumerate(s["drawers"]):
+                # A drawer is a frame at its origin (moved by its opening) holding its panel and handle.
+                self.handles[f"drawer{i}"] = sc.add_frame(f"/drawers/{i}", show_axes=False, position=d["origin"])
+                for k, (centre, half) in enumerate(d["boxes"]):
+                    colour = (216, 195, 165) if k == 0 else (89, 98, 122)
+                    sc.add_box(f"/drawers/{i}/box{k}", color=colour, dimensions=tuple(2 * v for v in half), position=centre)
+                self._add_gizmo(f"drawer{i}", d["origin"], axes=(True, False, False))
+            for side in ("top", "bottom"):
+                self.handles[side] = sc.add_box(f"/pad_{side}", color=(60, 68, 88), dimensions=tuple(2 * v for v in s["pad_half"]))
         else:  # couch
             u = s["unit"]
             for i, (x0, y0, x1, y1) in enumerate(s["walls"]):
@@ -108,9 +118,10 @@ class Viewer:
         h = self.static["half"]
         self.handles[f"block{i}"] = self.server.scene.add_box(f"/blocks/{i}", color=(220, 80, 80), dimensions=(2 * h,) * 3)
 
-    def _add_gizmo(self, body: str, position):
+    def _add_gizmo(self, body: str, position, axes=(True, True, False)):
+        # A drawer's gizmo slides along x alone: `place` reads its x as the drawer front's.
         g = self.server.scene.add_transform_controls(f"/drag/{body}", scale=0.12, disable_rotations=True,
-                                                     active_axes=(True, True, False), position=position)
+                                                     active_axes=axes, position=position)
 
         @g.on_update
         def _(event):
@@ -196,6 +207,16 @@ class Viewer:
             path_hand = [(p[0], p[1], 0.01) for p in f["plan"]]
             path_obj = [(p[2], p[3], 0.01) for p in f["plan"]]
             tokens = np.array([(t[2], t[3], 0.02) for t in f["tokens"]], np.float32)
+        elif self.kind == "drawer":
+            for i, d in enumerate(self.static["drawers"]):
+                o = d["origin"]
+                self.handles[f"drawer{i}"].position = (o[0] - sc["open"][i], o[1], o[2])
+            hand, ph = sc["hand"], self.static["pad_half"]
+            self.handles["top"].position = (hand[0], hand[1], hand[2] + sc["openings"][0] + ph[2])
+            self.handles["bottom"].position = (hand[0], hand[1], hand[2] - sc["openings"][1] - ph[2])
+            path_hand = [p[0:3] for p in f["plan"]]
+            path_obj = [((p[3] + p[6]) / 2, (p[4] + p[7]) / 2, (p[5] + p[8]) / 2) for p in f["plan"]]
+            tokens = np.array([t[0:3] for t in f["tokens"]], np.float32)
         else:
             k = sc["couch"]
             self.handles["couch"].position = (*k["centre"], k["thickness"] / 2)
