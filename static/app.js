@@ -35,6 +35,10 @@ const sim = {
 };
 sim.worker.onmessage = ({ data }) => {
   if (data.type === "frames") { received(data); return; }
+  if (data.type === "error") {
+    if (data.episode === st.episode) { showError(data.error); setPlaying(false, false); }
+    return;
+  }
   const w = sim.waiting.get(data.id);
   sim.waiting.delete(data.id);
   if (data.error !== undefined) w.reject(new Error(data.error)); else w.resolve(data.result);

@@ -3,7 +3,8 @@
 // than its share of real time slows the simulation, never the page.
 //
 // Requests are `{id, op, args}` and get `{id, result}` or `{id, error}`, in order. While playing,
-// the worker also posts `{type: "frames", ...}` batches (see `batch`).
+// the worker also posts `{type: "frames", ...}` batches (see `batch`), and `{type: "error"}` if a
+// step fails.
 
 import init, { Player } from "/pkg/tr2_web.js";
 
@@ -69,6 +70,16 @@ function finish(out) {
 
 function loop() {
   if (!clock || !player) return;
+  try {
+    tick();
+  } catch (e) {
+    // A step that fails (the core refused something) ends the playing, not the worker.
+    clock = null;
+    postMessage({ type: "error", episode, error: String(e?.message || e) });
+  }
+}
+
+function tick() {
   const start = performance.now();
   const due = Math.floor(((start - clock.t0) * clock.rate) / 1000) - clock.stepped;
   const out = batch();
