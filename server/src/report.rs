@@ -19,18 +19,19 @@ use crate::registry::{Measured, Model, Registry, family};
 pub const REPORT_SEED: u64 = 1_000_000;
 
 /// The tasks each family is reported on, in Table 1's order.
-pub const FAMILY_TASKS: [(&str, &[&str]); 3] = [
+pub const FAMILY_TASKS: [(&str, &[&str]); 4] = [
     ("box-pusher", &["box-pusher", "box-pusher-obstacles"]),
     ("couch", &["couch-short-3", "couch-long-3", "couch-long-4", "couch-long-5"]),
     (
         "stack",
         &["stack-train", "stack-tower-4", "stack-tower-5", "stack-tower-6", "stack-pyramid-3", "stack-pyramid-4"],
     ),
+    ("drawer", &["drawer-train", "drawer-unseen", "drawer-two"]),
 ];
 
 /// The paper's Table 1 (mean ± s.e. in %, 5 training seeds × 128 episodes): TR²-GPT2, TR²-LSTM,
 /// SGC, GC per task.
-const PAPER: [(&str, [(f64, f64); 4]); 12] = [
+const PAPER: [(&str, [(f64, f64); 4]); 15] = [
     ("box-pusher", [(77.5, 1.6), (39.2, 1.9), (45.7, 2.0), (82.0, 1.5)]),
     ("box-pusher-obstacles", [(63.9, 1.9), (22.0, 1.6), (19.8, 1.6), (48.3, 2.0)]),
     ("couch-short-3", [(86.7, 1.3), (59.5, 1.9), (21.3, 1.6), (7.0, 1.0)]),
@@ -43,6 +44,9 @@ const PAPER: [(&str, [(f64, f64); 4]); 12] = [
     ("stack-tower-6", [(33.8, 3.7), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0)]),
     ("stack-pyramid-3", [(93.8, 1.9), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0)]),
     ("stack-pyramid-4", [(80.0, 3.2), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0)]),
+    ("drawer-train", [(90.0, 2.4), (37.3, 3.8), (61.3, 3.9), (0.0, 0.0)]),
+    ("drawer-unseen", [(87.0, 2.7), (40.9, 3.9), (57.7, 3.9), (0.0, 0.0)]),
+    ("drawer-two", [(18.1, 3.0), (15.6, 6.9), (7.5, 2.1), (0.0, 0.0)]),
 ];
 
 /// What `tr2 report` does.
