@@ -117,7 +117,7 @@ fn open_drawer_works_in_headless_chromium() {
         &chromium,
         &e2e,
         pkg,
-        &[("SEED", seed.to_string()), ("ORACLE_DIGEST", native.digest.clone())],
+        &[("SEED", seed.to_string()), ("ORACLE_DIGEST", native.digest.clone()), ("POLICY", DRAWER_POLICY.to_string())],
     );
     eprintln!("open drawer in the browser: {result:#}");
     assert_eq!(result["oracle_digest"], native.digest.as_str());

@@ -1,7 +1,8 @@
 // Open Drawer in headless Chromium (WebGL through SwiftShader), driven by tests/browser.rs.
-// Env: TR2_URL, CHROMIUM, SHOTS, SEED, ORACLE_DIGEST (the native digest of the oracle's episode).
-// Plays the oracle to success and checks its digest; then, in a second episode, pauses with the
-// drawer half open, drags it shut with the mouse, and checks that the oracle opens it again.
+// Env: TR2_URL, CHROMIUM, SHOTS, SEED, ORACLE_DIGEST (the native digest of the oracle's episode),
+// POLICY (the shipped drawer checkpoint). Plays the oracle to success and checks its digest; then,
+// with the shipped policy, pauses with the drawer half open, drags it shut with the mouse, and
+// checks that the policy opens it again.
 // Prints one JSON line `RESULT {...}`; exits non-zero on the first failed check.
 
 import assert from "node:assert/strict";
@@ -37,7 +38,9 @@ result.oracle_steps = s.step;
 result.oracle_digest = s.digest;
 await page.screenshot({ path: `${env.SHOTS}/17-drawer-open.png` });
 
-// 2. Half open, a person drags the drawer shut by its front; the oracle opens it again.
+// 2. Half open, a person drags the drawer shut by its front; the shipped policy opens it again.
+await page.goto(`${env.TR2_URL}/?task=drawer-train&seed=${env.SEED}&controller=${encodeURIComponent(env.POLICY)}`);
+await waitFor(() => window.tr2 && window.tr2.state().ready && window.tr2.state().frames === 1);
 await page.check("#auto-replan");
 await page.click("#reset");
 await waitFor(() => window.tr2.state().frames === 1);
