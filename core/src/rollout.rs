@@ -10,7 +10,7 @@ use crate::controller::{Controller, PolicyController};
 use crate::env::{Dynamics, EnvError};
 use crate::model::{ActorCritic, ModelConfig};
 use crate::plan::{PlanError, PlanFamily};
-use crate::task::{self, KnockTo, TaskError};
+use crate::task::{self, KnockTo, TaskEnv, TaskError};
 use crate::traj_env::{TrajConfig, TrajectoryEnv};
 
 /// Training env seeds start here; evaluation seeds stay below it, so the two never overlap.
@@ -350,8 +350,22 @@ pub fn evaluate(
     opts: &EpisodeOptions,
     make_controller: &(dyn Fn(&TrajectoryEnv) -> Box<dyn Controller> + Sync),
 ) -> Result<(EvalReport, Vec<EpisodeReport>), RolloutError> {
+    evaluate_tasks(task_id, &|| Ok(task::make(task_id)?), traj, episodes, seed, opts, make_controller)
+}
+
+/// [`evaluate`] on tasks `make_task` builds, reported as `task_id`: a task the registry cannot
+/// name, such as one on other physics constants (`tr2 bench stack`).
+pub fn evaluate_tasks(
+    task_id: &str,
+    make_task: &(dyn Fn() -> Result<Box<dyn TaskEnv>, RolloutError> + Sync),
+    traj: &TrajConfig,
+    episodes: usize,
+    seed: u64,
+    opts: &EpisodeOptions,
+    make_controller: &(dyn Fn(&TrajectoryEnv) -> Box<dyn Controller> + Sync),
+) -> Result<(EvalReport, Vec<EpisodeReport>), RolloutError> {
     let run = |i: u64| -> Result<EpisodeReport, RolloutError> {
-        let mut env = TrajectoryEnv::new(task::make(task_id)?, traj.clone());
+        let mut env = TrajectoryEnv::new(make_task()?, traj.clone());
         let mut controller = make_controller(&env);
         run_episode(&mut env, controller.as_mut(), seed.wrapping_add(i), opts)
     };

@@ -5,6 +5,7 @@ use std::collections::BTreeMap;
 use anyhow::Result;
 use tr2_core::burn::optim::{AdamConfig, GradientsParams};
 use tr2_core::burn::tensor::Device;
+use tr2_core::env::Env;
 use tr2_core::model::policy::{StepInput, tensor2};
 use tr2_core::model::{ActorCritic, Arch, FrameBatch, ModelConfig, PlanBatch};
 use tr2_core::task;
@@ -15,36 +16,41 @@ use web_time::Instant;
 pub fn env_steps_per_second(seconds: f64) -> Result<BTreeMap<String, f64>> {
     let mut rates = BTreeMap::new();
     for id in task::task_ids() {
-        let mut env = task::make(id)?;
-        let act_dim = env.spec().action.dim();
-        let mut seed = 0u64;
-        env.reset(seed);
-        // Warm up caches and the CPU clock before timing.
-        for _ in 0..20_000 {
-            if env.step(&vec![0.5; act_dim]).is_err() {
+        rates.insert(id.to_string(), steps_per_second(task::make(id)?.as_mut(), seconds)?);
+    }
+    Ok(rates)
+}
+
+/// Steps per second of `env` on the calling thread over `seconds`, after a warm-up, resetting
+/// when an episode ends.
+fn steps_per_second(env: &mut dyn Env, seconds: f64) -> Result<f64> {
+    let act_dim = env.spec().action.dim();
+    let mut seed = 0u64;
+    env.reset(seed);
+    // Warm up caches and the CPU clock before timing.
+    for _ in 0..20_000 {
+        if env.step(&vec![0.5; act_dim]).is_err() {
+            env.reset(seed);
+        }
+    }
+    env.reset(seed);
+    let (mut steps, start) = (0u64, Instant::now());
+    let mut action = vec![0.0f32; act_dim];
+    while start.elapsed().as_secs_f64() < seconds {
+        for _ in 0..1000 {
+            // A cheap deterministic action pattern keeps the bodies moving and colliding.
+            for (i, a) in action.iter_mut().enumerate() {
+                *a = (((steps as usize) * 7 + i * 3) % 21) as f32 / 10.0 - 1.0;
+            }
+            let r = env.step(&action)?;
+            steps += 1;
+            if r.terminated || r.truncated {
+                seed += 1;
                 env.reset(seed);
             }
         }
-        env.reset(seed);
-        let (mut steps, start) = (0u64, Instant::now());
-        let mut action = vec![0.0f32; act_dim];
-        while start.elapsed().as_secs_f64() < seconds {
-            for _ in 0..1000 {
-                // A cheap deterministic action pattern keeps the bodies moving and colliding.
-                for (i, a) in action.iter_mut().enumerate() {
-                    *a = (((steps as usize) * 7 + i * 3) % 21) as f32 / 10.0 - 1.0;
-                }
-                let r = env.step(&action)?;
-                steps += 1;
-                if r.terminated || r.truncated {
-                    seed += 1;
-                    env.reset(seed);
-                }
-            }
-        }
-        rates.insert(id.to_string(), steps as f64 / start.elapsed().as_secs_f64());
     }
-    Ok(rates)
+    Ok(steps as f64 / start.elapsed().as_secs_f64())
 }
 
 /// Block Stacking's physics variants: (sub-steps per control step, solver iterations). The first is
@@ -62,49 +68,28 @@ pub fn stack_physics_figures(
     device: &Device,
 ) -> Result<BTreeMap<String, f64>> {
     use tr2_core::controller::{Controller, PolicyController, oracle};
-    use tr2_core::env::Env;
     use tr2_core::env::stack::StackConfig;
     use tr2_core::model::checkpoint::Checkpoint;
-    use tr2_core::rollout::{EpisodeOptions, run_episode};
-    use tr2_core::task::{Build, StackTask};
+    use tr2_core::rollout::{EpisodeOptions, evaluate_tasks};
+    use tr2_core::task::{Build, StackTask, TaskEnv};
     use tr2_core::traj_env::{TrajConfig, TrajectoryEnv};
 
     let ck = Checkpoint::load(policy, device)?;
     let (net, model) = (ck.net, ck.header.model.clone());
-    let make = |cfg: &StackConfig| StackTask::with_config(Build::Tower(4), cfg.clone());
+    let opts = EpisodeOptions::default();
     let mut m = BTreeMap::new();
     for (substeps, iterations) in STACK_VARIANTS {
         let cfg = StackConfig { substeps, solver_iterations: iterations, ..StackConfig::default() };
         let name = format!("sub{substeps}_it{iterations}");
-        let mut env = make(&cfg);
-        let act_dim = env.spec().action.dim();
-        env.reset(0);
-        let (mut steps, start) = (0u64, Instant::now());
-        let mut action = vec![0.0f32; act_dim];
-        while start.elapsed().as_secs_f64() < seconds {
-            for (i, a) in action.iter_mut().enumerate() {
-                *a = (((steps as usize) * 7 + i * 3) % 21) as f32 / 10.0 - 1.0;
-            }
-            let r = env.step(&action)?;
-            steps += 1;
-            if r.terminated || r.truncated {
-                env.reset(steps);
-            }
-        }
-        m.insert(format!("{name}_steps_per_s"), steps as f64 / start.elapsed().as_secs_f64());
-        let rate =
-            |traj: TrajConfig, controller: &mut dyn FnMut(&TrajectoryEnv) -> Box<dyn Controller>| -> Result<f64> {
-                let mut solved = 0;
-                for i in 0..episodes as u64 {
-                    let mut env = TrajectoryEnv::new(Box::new(make(&cfg)), traj.clone());
-                    let mut c = controller(&env);
-                    solved += run_episode(&mut env, c.as_mut(), seed.wrapping_add(i), &EpisodeOptions::default())?
-                        .success as usize;
-                }
-                Ok(solved as f64 / episodes as f64)
-            };
-        m.insert(format!("{name}_oracle_success"), rate(TrajConfig::default(), &mut |env| oracle(env.task()))?);
-        let policy_rate = rate(TrajConfig::for_policy(&model), &mut |_| {
+        let make =
+            || -> Result<Box<dyn TaskEnv>, _> { Ok(Box::new(StackTask::with_config(Build::Tower(4), cfg.clone()))) };
+        m.insert(format!("{name}_steps_per_s"), steps_per_second(make()?.as_mut(), seconds)?);
+        let rate = |traj: TrajConfig, controller: &(dyn Fn(&TrajectoryEnv) -> Box<dyn Controller> + Sync)| {
+            evaluate_tasks("stack-tower-4", &make, &traj, episodes, seed, &opts, controller)
+                .map(|(r, _)| r.success_rate)
+        };
+        m.insert(format!("{name}_oracle_success"), rate(TrajConfig::default(), &|env| oracle(env.task()))?);
+        let policy_rate = rate(TrajConfig::for_policy(&model), &|_| {
             Box::new(PolicyController::new(net.clone(), model.clone(), device))
         })?;
         m.insert(format!("{name}_policy_success"), policy_rate);
@@ -291,7 +276,7 @@ pub fn train_figures(device: &Device) -> Result<BTreeMap<String, f64>> {
 /// The checkpoint listing the player loads on every page and task change (`GET /api/checkpoints`
 /// without runs): the shipped registry, headers only. Milliseconds per call, mean of 50 calls.
 pub fn api_figures() -> BTreeMap<String, f64> {
-    let dir = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../static/models"));
+    let dir = &crate::registry::shipped_models_dir();
     let calls = 50;
     let start = web_time::Instant::now();
     let mut rows = 0;

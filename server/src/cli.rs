@@ -387,7 +387,7 @@ where
                 cached,
                 episodes,
                 seed,
-                models_dir: PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../static/models")),
+                models_dir: crate::registry::shipped_models_dir(),
                 out_dir,
             };
             for file in crate::report::run(&args, out)? {
@@ -464,7 +464,7 @@ where
         }
         Some(Command::Bench { what: BenchKind::Stack { json, episodes, seed, seconds } }) => {
             anyhow::ensure!(episodes > 0, "--episodes must be positive");
-            let models = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../static/models"));
+            let models = crate::registry::shipped_models_dir();
             let reg = crate::registry::Registry::load(&models)?;
             let policy = reg.default.get("stack").context("the registry names no default stack policy")?;
             let figures =

@@ -2,7 +2,7 @@
 //! PPO-only ones (`scratch`), and every shipped model with what it measured and how it was made.
 
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
@@ -115,6 +115,11 @@ pub struct Registry {
     pub models: Vec<Model>,
 }
 
+/// The shipped models' folder of this checkout (`static/models/`, holding `index.json`).
+pub fn shipped_models_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../static/models")
+}
+
 /// The family a task id belongs to: `box-pusher`, `couch`, `stack` or `drawer`; other ids are their own.
 pub fn family(task_id: &str) -> &str {
     ["box-pusher", "couch", "stack", "drawer"].into_iter().find(|f| task_id.starts_with(f)).unwrap_or(task_id)
@@ -167,14 +172,10 @@ impl Registry {
 mod tests {
     use super::*;
 
-    fn models_dir() -> std::path::PathBuf {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../static/models")
-    }
-
     #[test]
     fn every_registered_model_loads_and_fits_its_task() {
-        let reg = Registry::load(&models_dir()).unwrap();
-        reg.check(&models_dir()).unwrap();
+        let reg = Registry::load(&shipped_models_dir()).unwrap();
+        reg.check(&shipped_models_dir()).unwrap();
         for family in ["box-pusher", "couch", "stack"] {
             assert!(reg.default.contains_key(family), "no default for {family}");
             assert!(reg.scratch.contains_key(family), "no PPO-only model for {family}");
@@ -183,8 +184,8 @@ mod tests {
 
     #[test]
     fn a_path_outside_the_models_list_is_refused() {
-        let mut reg = Registry::load(&models_dir()).unwrap();
+        let mut reg = Registry::load(&shipped_models_dir()).unwrap();
         reg.default.insert("box-pusher".into(), "nowhere/latest.safetensors".into());
-        assert!(reg.check(&models_dir()).is_err());
+        assert!(reg.check(&shipped_models_dir()).is_err());
     }
 }

@@ -270,7 +270,7 @@ mod tests {
             cached: true,
             episodes: 128,
             seed: REPORT_SEED,
-            models_dir: Path::new(env!("CARGO_MANIFEST_DIR")).join("../static/models"),
+            models_dir: crate::registry::shipped_models_dir(),
             out_dir: out.clone(),
         };
         let files = run(&args, &mut std::io::sink()).unwrap();

@@ -93,27 +93,14 @@ impl Controller for DrawerOracle {
 #[cfg(test)]
 mod tests {
     use crate::controller::oracle;
-    use crate::task;
-    use crate::traj_env::{TrajConfig, TrajectoryEnv};
+    use crate::rollout::{EpisodeOptions, evaluate};
+    use crate::traj_env::TrajConfig;
 
-    fn oracle_rate(id: &str, episodes: u64) -> f64 {
+    fn oracle_rate(id: &str, episodes: usize) -> f64 {
         let traj = TrajConfig { early_success: true, ..Default::default() };
-        let mut solved = 0;
-        for seed in 0..episodes {
-            let mut env = TrajectoryEnv::new(task::make(id).unwrap(), traj.clone());
-            let mut obs = env.reset(seed).unwrap();
-            let mut c = oracle(env.task());
-            loop {
-                let a = c.act(&env, &obs);
-                let (next, r) = env.step(&a).unwrap();
-                obs = next;
-                if r.terminated || r.truncated {
-                    solved += r.info.success as usize;
-                    break;
-                }
-            }
-        }
-        solved as f64 / episodes as f64
+        let (report, _) =
+            evaluate(id, &traj, episodes, 0, &EpisodeOptions::default(), &|env| oracle(env.task())).unwrap();
+        report.success_rate
     }
 
     #[test]
