@@ -234,9 +234,11 @@ function toWorld(px, py) {
 }
 function scale(len, c = world) { return len / (2 * view(c).half) * c.width; }
 
-function square(g, c, xy, size, fill) {
+function square(g, c, xy, size, fill, angle = 0) {
   const [px, py] = toPx(xy, c); const s = scale(size, c);
-  g.fillStyle = fill; g.fillRect(px - s / 2, py - s / 2, s, s);
+  g.save(); g.translate(px, py); g.rotate(-angle); // the canvas y axis points down
+  g.fillStyle = fill; g.fillRect(-s / 2, -s / 2, s, s);
+  g.restore();
 }
 
 function polyline(g, c, points, color, width, dash = []) {
@@ -283,8 +285,8 @@ function drawBodies(g, c, s) {
     return;
   }
   const size = 2 * s.half_size;
-  square(g, c, s.box, size, "#27ae60");
-  square(g, c, s.agent, size, "#2f6fdf");
+  square(g, c, s.box, size, "#27ae60", s.box_angle || 0);
+  square(g, c, s.agent, 2 * (s.agent_half ?? s.half_size), "#2f6fdf");
 }
 
 // Where each plan state puts the thing the plan moves: the box (Box Pusher) or the agent.
@@ -847,11 +849,11 @@ async function loadCheckpointList() {
   const keep = sel.value;
   const rows = await api("checkpoints");
   sel.innerHTML = '<option value="oracle">oracle (scripted)</option>';
-  // A policy trained on one task of a family runs on all of them (a stack-train policy builds towers).
-  const family = (id) => id.split("-")[0];
-  // The server lists the registry first (each family's default leading), then this server's runs.
+  // A policy trained on one task of a family runs on all of them (a stack-train policy builds towers);
+  // the server names each task's and checkpoint's family.
   const task = $("task").value;
-  for (const c of rows.filter((r) => !r.error && family(r.task) === family(task))) {
+  const family = taskFamilies.find((f) => task.startsWith(f)) ?? task;
+  for (const c of rows.filter((r) => !r.error && r.family === family)) {
     const o = document.createElement("option");
     o.value = c.name;
     const measured = (c.results || []).find((r) => r.task === task && !r.pool);
@@ -863,9 +865,13 @@ async function loadCheckpointList() {
   if ([...sel.options].some((o) => o.value === keep)) sel.value = keep;
 }
 
+// Task families the server knows (box-pusher, couch, …; a task of no family is its own).
+let taskFamilies = [];
+
 async function start() {
   try {
     const tasks = await api("tasks");
+    taskFamilies = [...new Set(tasks.map((t) => t.family))];
     for (const t of tasks) {
       const o = document.createElement("option"); o.value = t.id; o.textContent = t.id; $("task").appendChild(o);
     }

@@ -78,6 +78,7 @@ async fn tasks() -> ApiResult<Json<Value>> {
         t.reset(0);
         rows.push(json!({
             "id": id,
+            "family": registry::family(id),
             "description": t.info().description,
             "obs_dim": t.spec().observation.dim(),
             "action_dim": t.spec().action.dim(),
@@ -228,7 +229,10 @@ fn list_checkpoints(dir: &Path, root: &Path, out: &mut Vec<Value>, depth: usize)
         } else if path.extension().is_some_and(|x| x == "safetensors") {
             let name = path.strip_prefix(root).unwrap_or(&path).to_string_lossy().replace('\\', "/");
             out.push(match read_header_file(&path) {
-                Ok(h) => json!({"name": name, "task": h.task, "model": h.model.model, "extra": h.extra}),
+                Ok(h) => json!({
+                    "name": name, "task": h.task, "family": registry::family(&h.task), "model": h.model.model,
+                    "extra": h.extra,
+                }),
                 Err(e) => json!({"name": name, "error": e.to_string()}),
             });
         }
@@ -250,7 +254,7 @@ pub fn registered_checkpoints(dir: &Path) -> Vec<Value> {
         .into_iter()
         .map(|m| {
             let mut row = json!({
-                "name": m.path, "label": m.name, "task": m.task, "model": m.model,
+                "name": m.path, "label": m.name, "task": m.task, "family": registry::family(&m.task), "model": m.model,
                 "trained_by": m.trained_by, "results": m.results, "default": is_default(m),
                 "scratch": reg.scratch.values().any(|p| *p == m.path),
             });

@@ -1,5 +1,8 @@
 //! Box Pusher (reference §2.1): a heavy agent pushes a light box to a goal,
 //! top-down on rapier2d. The control is a force, as in the authors' code.
+//!
+//! The same env, with [`BoxPusherScene::SiloObstaclePush`], is SILO's Obstacle Push (reference §2.6): a
+//! light stick pushes a box that may turn past three fixed obstacles.
 
 use rand::RngExt;
 use rapier2d::prelude::*;
@@ -54,11 +57,28 @@ impl std::fmt::Display for Dynamics {
     }
 }
 
+/// Which scene a Box Pusher env lays out at reset.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BoxPusherScene {
+    /// The reference's Box Pusher: agent, box and goal drawn anywhere (obstacles if asked for).
+    #[default]
+    Reference,
+    /// SILO's Obstacle Push: the box at the origin, the agent right behind it, the goal past a
+    /// row of three fixed obstacles (reference §2.6).
+    SiloObstaclePush,
+}
+
+/// Centres of SILO's three fixed obstacles (x ∈ {−0.4, 0, 0.4}, y = 0.16 · 2.5).
+pub const SILO_OBSTACLES: [[f32; 2]; 3] = [[-0.4, 0.4], [0.0, 0.4], [0.4, 0.4]];
+
 /// Physical constants and sampling ranges of Box Pusher (defaults follow the reference).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BoxPusherConfig {
-    /// Half-size of the agent and box cubes, metres.
+    /// Half-size of the box (and obstacle) cubes, metres.
     pub half_size: f32,
+    /// Half-size of the agent's square footprint, metres.
+    pub agent_half: f32,
     /// Agent mass, kg (density 1e5 × 0.1³ m³).
     pub agent_mass: f32,
     /// Box mass, kg (density 1e3 × 0.1³ m³).
@@ -86,12 +106,17 @@ pub struct BoxPusherConfig {
     pub floor_friction: f32,
     /// Gravity pressing the bodies on the floor under [`Dynamics::Physx`], m/s².
     pub gravity: f32,
+    /// Angular damping of the box; `None` locks its rotation, as the reference's Box Pusher does.
+    pub box_angular_damping: Option<f32>,
+    /// The scene laid out at reset.
+    pub scene: BoxPusherScene,
 }
 
 impl Default for BoxPusherConfig {
     fn default() -> Self {
         Self {
             half_size: 0.05,
+            agent_half: 0.05,
             agent_mass: 100.0,
             box_mass: 1.0,
             damping: 30.0,
@@ -105,7 +130,34 @@ impl Default for BoxPusherConfig {
             dynamics: Dynamics::Rapier,
             floor_friction: 0.5,
             gravity: 9.81,
+            box_angular_damping: None,
+            scene: BoxPusherScene::Reference,
         }
+    }
+}
+
+impl BoxPusherConfig {
+    /// SILO's Obstacle Push (reference §2.6): a 5 cm stick of density 4000 (1 kg) driven by 8 ×
+    /// 100 N per unit action, and a box that turns, damped 3000 as the reference's.
+    pub fn silo_obstacle_push() -> Self {
+        Self {
+            agent_half: 0.025,
+            agent_mass: 1.0,
+            force_scale: 800.0,
+            box_angular_damping: Some(3000.0),
+            scene: BoxPusherScene::SiloObstaclePush,
+            ..Self::default()
+        }
+    }
+
+    /// How far from the world's centre a body's centre can get along an axis.
+    pub fn bound(&self) -> f32 {
+        self.world_half - self.half_size.min(self.agent_half)
+    }
+
+    /// Centre distance at which the agent touches a face of the box.
+    pub fn contact(&self) -> f32 {
+        self.half_size + self.agent_half
     }
 }
 
@@ -142,7 +194,7 @@ pub const MOVABLE: &[&str] = &["agent", "box"];
 impl BoxPusher {
     /// Builds the env; call [`Env::reset`] before stepping.
     pub fn new(cfg: BoxPusherConfig) -> Self {
-        let bound = cfg.world_half - cfg.half_size;
+        let bound = cfg.bound();
         let spec = EnvSpec {
             observation: BoxSpace::uniform(4, -bound, bound),
             observation_names: vec!["agent_x", "agent_y", "box_x", "box_y"],
@@ -214,10 +266,17 @@ impl BoxPusher {
     }
 
     fn place(&mut self, handle: RigidBodyHandle, xy: [f32; 2]) {
-        let bound = self.cfg.world_half - self.cfg.half_size;
+        let half = if handle == self.agent { self.cfg.agent_half } else { self.cfg.half_size };
+        let bound = self.cfg.world_half - half;
         let body = &mut self.world.bodies[handle];
         body.set_translation(Vector::new(xy[0].clamp(-bound, bound), xy[1].clamp(-bound, bound)), true);
         body.set_linvel(Vector::ZERO, true);
+        body.set_angvel(0.0, true);
+    }
+
+    /// The box's heading, radians (always 0 when its rotation is locked).
+    pub fn box_angle(&self) -> f32 {
+        self.world.bodies[self.box_].rotation().angle()
     }
 
     fn position(&self, h: RigidBodyHandle) -> [f32; 2] {
@@ -288,20 +347,26 @@ fn build_world(cfg: &BoxPusherConfig, layout: &BoxPusherLayout) -> (PhysicsWorld
     world.gravity = Vector::ZERO;
     world.integration_parameters.dt = cfg.dt;
     let h = cfg.half_size;
+    // SILO's light stick crosses an obstacle's width in one step at full action: sweep it.
+    let fast = cfg.force_scale / cfg.agent_mass * cfg.dt * cfg.dt > cfg.agent_half;
     let body = |xy: [f32; 2]| {
         RigidBodyBuilder::dynamic()
             .translation(Vector::new(xy[0], xy[1]))
-            .lock_rotations()
             // Under PhysX dynamics the step applies the damping itself, before the solve.
             .linear_damping(if cfg.dynamics == Dynamics::Rapier { cfg.damping } else { 0.0 })
+            .ccd_enabled(fast)
             .can_sleep(false)
     };
     // Zero friction between bodies, as the reference's object material (0, 0).
-    let cube = |mass: f32| ColliderBuilder::cuboid(h, h).mass(mass).friction(0.0).restitution(0.0);
-    let (agent, _) = world.insert(body(layout.agent), cube(cfg.agent_mass));
-    let (box_, _) = world.insert(body(layout.box_), cube(cfg.box_mass));
+    let cube = |half: f32, mass: f32| ColliderBuilder::cuboid(half, half).mass(mass).friction(0.0).restitution(0.0);
+    let (agent, _) = world.insert(body(layout.agent).lock_rotations(), cube(cfg.agent_half, cfg.agent_mass));
+    let box_body = match cfg.box_angular_damping {
+        Some(c) => body(layout.box_).angular_damping(c),
+        None => body(layout.box_).lock_rotations(),
+    };
+    let (box_, _) = world.insert(box_body, cube(h, cfg.box_mass));
     for o in &layout.obstacles {
-        world.insert(RigidBodyBuilder::fixed().translation(Vector::new(o[0], o[1])), cube(1.0));
+        world.insert(RigidBodyBuilder::fixed().translation(Vector::new(o[0], o[1])), cube(h, 1.0));
     }
     // Thick walls around the world so that no body can leave it (or tunnel out).
     let (w, t) = (cfg.world_half, WALL_THICKNESS);
@@ -317,6 +382,9 @@ fn build_world(cfg: &BoxPusherConfig, layout: &BoxPusherLayout) -> (PhysicsWorld
 }
 
 fn sample_layout(cfg: &BoxPusherConfig, seed: u64) -> BoxPusherLayout {
+    if cfg.scene == BoxPusherScene::SiloObstaclePush {
+        return sample_silo_layout(seed);
+    }
     let mut rng = crate::rng(seed);
     let mut uniform = |r: f32| -> [f32; 2] { [rng.random_range(-r..=r), rng.random_range(-r..=r)] };
     let goal = uniform(cfg.goal_range);
@@ -337,6 +405,16 @@ fn sample_layout(cfg: &BoxPusherConfig, seed: u64) -> BoxPusherLayout {
     let mut rng = crate::rng(seed ^ 0x6f62_7374_6163_6c65);
     let obstacles = if cfg.obstacles { sample_obstacles(&mut rng, goal, agent, box_) } else { Vec::new() };
     BoxPusherLayout { goal, agent, box_, obstacles }
+}
+
+/// SILO's Obstacle Push: only the goal varies, `(0, 0.625) + U(−0.25, 0.25)²` raised to y ≥ 0.6
+/// past the obstacles. The box starts at the origin and the agent 0.2 behind it: the reference
+/// means to draw the box near the origin but writes it into an integer array (reference §2.6).
+fn sample_silo_layout(seed: u64) -> BoxPusherLayout {
+    let mut rng = crate::rng(seed);
+    let (u, v): (f32, f32) = (rng.random(), rng.random());
+    let goal = [u * 0.5 - 0.25, (0.375 + v * 0.5).max(0.6)];
+    BoxPusherLayout { goal, agent: [0.0, -0.2], box_: [0.0, 0.0], obstacles: SILO_OBSTACLES.to_vec() }
 }
 
 /// Five obstacles between the box and the goal (reference §2.1, one coin flip per layout).

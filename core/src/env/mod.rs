@@ -10,7 +10,7 @@ pub mod drawer;
 pub mod stack;
 mod time_limit;
 
-pub use box_pusher::{BoxPusher, BoxPusherConfig, BoxPusherLayout, Dynamics};
+pub use box_pusher::{BoxPusher, BoxPusherConfig, BoxPusherLayout, BoxPusherScene, Dynamics, SILO_OBSTACLES};
 pub use time_limit::TimeLimit;
 
 use serde::Serialize;

@@ -4,7 +4,9 @@
 use serde::Serialize;
 
 use crate::env::couch::{self, CouchConfig, CouchMoving};
-use crate::env::{BoxPusher, BoxPusherConfig, Dynamics, Env, EnvError, EnvSpec, Intervention, StepResult, TimeLimit};
+use crate::env::{
+    BoxPusher, BoxPusherConfig, BoxPusherScene, Dynamics, Env, EnvError, EnvSpec, Intervention, StepResult, TimeLimit,
+};
 use crate::plan::{self, PlanConfig, PlanError, PlanFamily, StateLayout, box_pusher::AxisOrder};
 use crate::reward::RewardConfig;
 
@@ -205,6 +207,7 @@ pub fn task_ids() -> Vec<&'static str> {
         "drawer-train",
         "drawer-unseen",
         "drawer-two",
+        "silo-obstacle-push",
     ]
 }
 
@@ -222,6 +225,7 @@ pub fn make(id: &str) -> Result<Box<dyn TaskEnv>, TaskError> {
     match id {
         "box-pusher" => Ok(Box::new(BoxPusherTask::new(false))),
         "box-pusher-obstacles" => Ok(Box::new(BoxPusherTask::new(true))),
+        "silo-obstacle-push" => Ok(Box::new(BoxPusherTask::silo_obstacle_push())),
         _ => Err(TaskError::Unknown { id: id.to_string(), known: task_ids().join(", ") }),
     }
 }
@@ -313,6 +317,35 @@ impl BoxPusherTask {
         Self { env: TimeLimit::new(BoxPusher::new(cfg), 200), info }
     }
 
+    /// SILO's Obstacle Push (reference §2.6, constants from §8): the plan carries the box straight
+    /// through the middle obstacle, so the policy must push it around one.
+    pub fn silo_obstacle_push() -> Self {
+        let cfg = BoxPusherConfig::silo_obstacle_push();
+        let info = TaskInfo {
+            id: "silo-obstacle-push".into(),
+            description: "SILO's Obstacle Push: a stick pushes the box past a row of obstacles that the plan goes through"
+                .into(),
+            max_steps: 50,
+            layout: plan::box_pusher::layout(cfg.world_half),
+            plan: PlanConfig { epsilon: 0.1, stride: 2, max_len: 12 },
+            reward: RewardConfig {
+                eps_agent: 0.4,
+                eps_world: 0.3,
+                max_skip: 15,
+                w: 10.0,
+                end_bonus: 5.0,
+                end_window: 1,
+                task_weight: 0.1,
+            },
+            sub_goal_ahead: 15,
+            replan_after: 50,
+            goal_dim: 2,
+            // The reference's four dataset variants all use planner type 0 (one plan per layout).
+            plan_variants: 1,
+        };
+        Self { env: TimeLimit::new(BoxPusher::new(cfg), 50), info }
+    }
+
     /// The underlying physics env (for interventions and rendering).
     pub fn env(&self) -> &BoxPusher {
         self.env.inner()
@@ -359,8 +392,15 @@ impl TaskEnv for BoxPusherTask {
     }
     fn plan(&self, variant: usize) -> Result<Vec<Vec<f32>>, PlanError> {
         let layout = self.env().layout();
-        let order =
-            if self.env().config().obstacles { AxisOrder::avoiding(&layout) } else { AxisOrder::variant(variant) };
+        let cfg = self.env().config();
+        let order = if cfg.scene == BoxPusherScene::SiloObstaclePush {
+            // SILO's planner: straight up through the middle obstacle, then across (type 0).
+            AxisOrder::variant(0)
+        } else if cfg.obstacles {
+            AxisOrder::avoiding(&layout)
+        } else {
+            AxisOrder::variant(variant)
+        };
         plan::box_pusher::heuristic(&layout, order)
     }
     fn plan_drawn(&self, family: PlanFamily, draw: u64) -> Result<Vec<Vec<f32>>, PlanError> {
@@ -368,7 +408,7 @@ impl TaskEnv for BoxPusherTask {
         if family.is_heuristic() {
             return self.plan(draw as usize);
         }
-        if cfg.obstacles {
+        if cfg.obstacles || cfg.scene != BoxPusherScene::Reference {
             // Generated shapes ignore obstacles, which the obstacle test's plans must avoid.
             return Err(PlanError::heuristic_only(&self.info.id, family));
         }
@@ -388,6 +428,8 @@ impl TaskEnv for BoxPusherTask {
             "kind": "box-pusher",
             "world_half": cfg.world_half,
             "half_size": cfg.half_size,
+            "agent_half": cfg.agent_half,
+            "box_angle": self.env().box_angle(),
             "success_radius": cfg.success_radius,
             "goal": layout.goal,
             "agent": layout.agent,
@@ -587,6 +629,40 @@ mod tests {
         }
         let got: String = h.finalize().iter().map(|b| format!("{b:02x}")).collect();
         assert_eq!(got, GOLDEN_BOX_PUSHER);
+    }
+
+    /// The SILO oracle's episode on seed 7: a change means its physics, plan or oracle changed.
+    const GOLDEN_SILO_ORACLE: &str = "d8a65bb5f3a0947e069b7e88fabf6188294639db37670f7396f9b172ce1cd22d";
+
+    #[test]
+    fn golden_digest_of_the_silo_oracle_episode() {
+        use crate::rollout::{EpisodeOptions, run_episode};
+        use crate::traj_env::{TrajConfig, TrajectoryEnv};
+        let mut env = TrajectoryEnv::new(make("silo-obstacle-push").unwrap(), TrajConfig::default());
+        let mut c = crate::controller::oracle(env.task());
+        let r = run_episode(&mut env, c.as_mut(), 7, &EpisodeOptions::default()).unwrap();
+        assert!(r.success, "{r:?}");
+        assert_eq!(r.digest, GOLDEN_SILO_ORACLE, "{r:?}");
+    }
+
+    #[test]
+    fn silo_plans_cross_the_middle_obstacle_and_the_box_never_does() {
+        let mut task = make("silo-obstacle-push").unwrap();
+        for seed in 0..16 {
+            task.reset(seed);
+            let plan = task.plan(0).unwrap();
+            // Straight up through the obstacle at (0, 0.4), as SILO's planner does.
+            assert!(plan.iter().any(|s| s[2].abs() < 0.05 && (s[3] - 0.4).abs() < 0.05), "seed {seed}");
+            let goal = task.goal();
+            assert!(goal[1] >= 0.6 && goal[0].abs() <= 0.25, "{goal:?}");
+        }
+        // Pushed straight up, the real box stops at the obstacle.
+        task.reset(0);
+        let mut top: f32 = 0.0;
+        for _ in 0..50 {
+            top = top.max(task.step(&[0.0, 0.3]).unwrap().obs[3]);
+        }
+        assert!(top < 0.4 - 0.1 + 0.01, "the box reached y = {top}");
     }
 
     #[test]
