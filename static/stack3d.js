@@ -32,6 +32,15 @@ export class StackView extends View3d {
       column.position.set(s.plinth.at[0], s.plinth.at[1], h / 2);
       this.fixed.add(column);
     }
+    for (const w of s.walls || []) {
+      // SILO's Pick & Place walls, half see-through so that the gripper stays visible behind them.
+      const wall = new THREE.Mesh(
+        new THREE.BoxGeometry(2 * w.half[0], 2 * w.half[1], 2 * w.half[2]),
+        new THREE.MeshLambertMaterial({ color: 0xc06666, transparent: true, opacity: 0.55 }),
+      );
+      wall.position.set(...w.centre);
+      this.fixed.add(wall);
+    }
     const goalMat = new THREE.MeshBasicMaterial({ color: GREEN, transparent: true, opacity: 0.22, depthWrite: false });
     const edgeMat = new THREE.LineBasicMaterial({ color: GREEN });
     const box = new THREE.BoxGeometry(2 * s.half, 2 * s.half, 2 * s.half);

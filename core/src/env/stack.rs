@@ -103,6 +103,29 @@ pub struct StackLayout {
     /// Height of a fixed block-wide column standing on the table under the first goal (0: none),
     /// which lifts the training tower (`stack-train-plinth`).
     pub plinth: f32,
+    /// Fixed walls standing on the table (SILO's Pick & Place); the hand cannot enter them.
+    #[serde(default)]
+    pub walls: Vec<Wall>,
+    /// Whether a block counts as placed while the gripper still holds it (SILO's Pick & Place,
+    /// whose goal hangs in the air); otherwise the gripper must also be clear of it.
+    #[serde(default)]
+    pub held_goal: bool,
+}
+
+/// A fixed box on the table.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Wall {
+    /// Centre, metres.
+    pub centre: [f32; 3],
+    /// Half-extents, metres.
+    pub half: [f32; 3],
+}
+
+impl Wall {
+    /// Whether a box of half-extents `half` centred at `p` overlaps the wall.
+    fn overlaps(&self, p: [f32; 3], half: [f32; 3]) -> bool {
+        (0..3).all(|i| (p[i] - self.centre[i]).abs() < self.half[i] + half[i])
+    }
 }
 
 impl StackLayout {
@@ -178,6 +201,8 @@ impl Stack {
             spawns: vec![[0.1, 0.0, 0.02]],
             prebuilt: 0,
             plinth: 0.0,
+            walls: Vec::new(),
+            held_goal: false,
         };
         let mut env = Self {
             cfg,
@@ -230,6 +255,12 @@ impl Stack {
             world.insert(
                 RigidBodyBuilder::fixed().translation(Vector::new(x, y, 0.25)),
                 ColliderBuilder::cuboid(hx, hy, 0.25).friction(0.0),
+            );
+        }
+        for w in &layout.walls {
+            world.insert(
+                RigidBodyBuilder::fixed().translation(v3(w.centre)),
+                ColliderBuilder::cuboid(w.half[0], w.half[1], w.half[2]).friction(0.0),
             );
         }
         if layout.plinth > 0.0 {
@@ -356,10 +387,38 @@ impl Stack {
         self.fingers.iter().all(|f| self.world.contact_pair(f.1, block).is_some_and(|p| p.has_any_active_contact()))
     }
 
-    /// Whether every active block is on its goal and the gripper is clear of them all.
+    /// Whether every active block is on its goal and (unless the goal may be held) the gripper is
+    /// clear of them all.
     fn active_done(&self) -> bool {
         let site = self.grasp_site();
-        (0..self.active).all(|i| self.at_goal(i) && dist3(site, self.block(i)) > 0.08)
+        (0..self.active).all(|i| self.at_goal(i) && (self.layout.held_goal || dist3(site, self.block(i)) > 0.08))
+    }
+
+    /// Half-extents of the gripper's box around the hand, and its centre's offset below the hand:
+    /// the fingers at their widest, from the hand down to the pads' bottom.
+    fn gripper_box(&self) -> ([f32; 3], f32) {
+        let c = &self.cfg;
+        let depth = c.finger_drop + c.finger_half[2];
+        ([c.max_opening + 2.0 * c.finger_half[0], c.finger_half[1], depth / 2.0], depth / 2.0)
+    }
+
+    /// The hand moved from `from` toward `to`, axis by axis, leaving out any axis' move that would
+    /// put the gripper into a wall: it slides along a wall's face instead of entering it.
+    fn clear_of_walls(&self, from: [f32; 3], to: [f32; 3]) -> [f32; 3] {
+        if self.layout.walls.is_empty() {
+            return to;
+        }
+        let (half, below) = self.gripper_box();
+        let blocked = |p: [f32; 3]| self.layout.walls.iter().any(|w| w.overlaps([p[0], p[1], p[2] - below], half));
+        let mut at = from;
+        for i in 0..3 {
+            let mut next = at;
+            next[i] = to[i];
+            if !blocked(next) {
+                at = next;
+            }
+        }
+        at
     }
 
     /// Brings the next block onto the table if every active block is placed and released.
@@ -432,6 +491,8 @@ impl Env for Stack {
                 spawns: vec![[0.0, -0.1, 0.02]],
                 prebuilt: 0,
                 plinth: 0.0,
+                walls: Vec::new(),
+                held_goal: false,
             };
             (layout, 0.02)
         });
@@ -456,7 +517,8 @@ impl Env for Stack {
             let d: [f32; 3] = std::array::from_fn(|i| target[i] - self.hand_pos[i]);
             let n = norm3(d);
             let s = if n > max_step { max_step / n } else { 1.0 };
-            self.hand_pos = std::array::from_fn(|i| self.hand_pos[i] + s * d[i]);
+            let next = std::array::from_fn(|i| self.hand_pos[i] + s * d[i]);
+            self.hand_pos = self.clear_of_walls(self.hand_pos, next);
             self.world.bodies[self.hand].set_next_kinematic_translation(v3(self.hand_pos));
             self.world.step();
         }
@@ -519,6 +581,8 @@ mod tests {
                 spawns: vec![[0.0, 0.0, 0.02]],
                 prebuilt: 0,
                 plinth: 0.0,
+                walls: Vec::new(),
+                held_goal: false,
             },
             0.02,
         );
@@ -580,6 +644,8 @@ mod tests {
             spawns: vec![[0.0; 3], [0.0, 0.0, 0.02]],
             prebuilt: 1,
             plinth: 0.0,
+            walls: Vec::new(),
+            held_goal: false,
         };
         env.reset_to(&layout, 0.02);
         drive(&mut env, [0.0, 0.0, 0.113], 1.0, 20);

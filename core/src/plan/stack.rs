@@ -83,6 +83,24 @@ pub fn pick_place(hand: [f32; 3], block: [f32; 3], goal: [f32; 3], home: [f32; 3
     ]
 }
 
+/// SILO's Pick & Place plan (reference §2.7), dreamed through a wall: grasp the block, carry it to
+/// a point halfway to the goal inside the wall on `side` (±1: y = ±0.24, the carried block 6 cm
+/// up), then on to the goal, where it is released. Straight lines between these, as the
+/// reference's gotos give once resampled; the hand's grasp offset is ours ([`Heights`]).
+pub fn through_wall(hand: [f32; 3], block: [f32; 3], goal: [f32; 3], side: f32, grasp: f32) -> Vec<Vec<f32>> {
+    let s = |hand: [f32; 3], block: [f32; 3]| vec![hand[0], hand[1], hand[2], block[0], block[1], block[2]];
+    let carried = |hand: [f32; 3]| [hand[0], hand[1], hand[2] - grasp];
+    let lift = |b: [f32; 3]| [b[0], b[1], b[2] + grasp];
+    let via = lift([(block[0] + goal[0]) / 2.0, side.signum() * SILO_WALL_Y, SILO_VIA_Z]);
+    vec![s(hand, block), s(lift(block), block), s(via, carried(via)), s(lift(goal), goal)]
+}
+
+/// The y of SILO's walls, whose plane the plan's middle point lies in.
+pub const SILO_WALL_Y: f32 = 0.24;
+/// Height of the carried block's centre at the plan's middle point (the reference's 0.1 for its
+/// point-mass agent, which holds the block 4 cm below itself).
+const SILO_VIA_Z: f32 = 0.06;
+
 /// A pick-and-place of a non-heuristic `family` (not in the reference; issue 32's plan shapes):
 /// the same grasp and release as [`pick_place`], with other ways between them. `draw` seeds the
 /// shape; the heuristic's draw is ignored, as the heuristic has one variant.

@@ -208,6 +208,7 @@ pub fn task_ids() -> Vec<&'static str> {
         "drawer-unseen",
         "drawer-two",
         "silo-obstacle-push",
+        "silo-pick-place",
     ]
 }
 
@@ -226,6 +227,7 @@ pub fn make(id: &str) -> Result<Box<dyn TaskEnv>, TaskError> {
         "box-pusher" => Ok(Box::new(BoxPusherTask::new(false))),
         "box-pusher-obstacles" => Ok(Box::new(BoxPusherTask::new(true))),
         "silo-obstacle-push" => Ok(Box::new(BoxPusherTask::silo_obstacle_push())),
+        "silo-pick-place" => Ok(Box::new(StackTask::new(Build::SiloPickPlace))),
         _ => Err(TaskError::Unknown { id: id.to_string(), known: task_ids().join(", ") }),
     }
 }
@@ -323,8 +325,8 @@ impl BoxPusherTask {
         let cfg = BoxPusherConfig::silo_obstacle_push();
         let info = TaskInfo {
             id: "silo-obstacle-push".into(),
-            description: "SILO's Obstacle Push: a stick pushes the box past a row of obstacles that the plan goes through"
-                .into(),
+            description:
+                "SILO's Obstacle Push: a stick pushes the box past a row of obstacles that the plan goes through".into(),
             max_steps: 50,
             layout: plan::box_pusher::layout(cfg.world_half),
             plan: PlanConfig { epsilon: 0.1, stride: 2, max_len: 12 },

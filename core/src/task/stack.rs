@@ -5,7 +5,7 @@
 use rand::RngExt;
 
 use super::{KnockTo, TaskEnv, TaskInfo};
-use crate::env::stack::{Stack, StackConfig, StackLayout, dist3};
+use crate::env::stack::{Stack, StackConfig, StackLayout, Wall, dist3};
 use crate::env::{Env, EnvError, EnvSpec, Intervention, StepResult, TimeLimit};
 use crate::plan::stack::{self as stack_plan, Heights, PYRAMID_RELEASE, TOWER_RELEASE};
 use crate::plan::{PlanConfig, PlanError, PlanFamily};
@@ -27,6 +27,9 @@ pub const REPLAN_AFTER: usize = 200;
 /// The highest plinth of `stack-train-plinth`: four blocks, so that its goals (up to 0.26 m) hold
 /// tower-6's top (0.22 m) inside rather than at the edge.
 pub const PLINTH_MAX: f32 = 0.16;
+/// Where SILO's Pick & Place block starts, and its goal before the drawn 0–1 cm of height.
+const SILO_BLOCK: [f32; 3] = [-0.09, 0.0, 0.02];
+const SILO_GOAL: [f32; 3] = [0.08, 0.0, 0.08];
 
 /// What is to be built.
 #[derive(Clone, Debug, PartialEq)]
@@ -52,6 +55,9 @@ pub enum Build {
     Pyramid(usize),
     /// Goal centres given by a person, built in the given order.
     Custom(Vec<[f32; 3]>),
+    /// SILO's Pick & Place (reference §2.7): one block from a fixed spot to a goal in the air
+    /// between two walls, with a plan that passes through one of them.
+    SiloPickPlace,
 }
 
 impl Build {
@@ -62,7 +68,7 @@ impl Build {
 
     fn blocks(&self) -> usize {
         match self {
-            Self::Train | Self::TrainHome | Self::TrainWide | Self::TrainPlinth { .. } => 1,
+            Self::Train | Self::TrainHome | Self::TrainWide | Self::TrainPlinth { .. } | Self::SiloPickPlace => 1,
             Self::Tower(n) => *n,
             Self::Pyramid(n) => n * (n + 1) / 2,
             Self::Custom(goals) => goals.len(),
@@ -157,6 +163,8 @@ pub struct StackTask {
     knocks_done: usize,
     knock_to: KnockTo,
     rng: crate::Rng,
+    /// The side (±1 in y) whose wall SILO's plan passes through this episode.
+    silo_side: f32,
 }
 
 impl StackTask {
@@ -209,13 +217,25 @@ impl StackTask {
                 format!("Build a custom layout of {} blocks", goals.len()),
                 STEPS_PER_BLOCK * goals.len(),
             ),
+            Build::SiloPickPlace => (
+                "silo-pick-place".to_string(),
+                "SILO's Pick & Place: carry the block to a spot in the air between two walls; the plan goes through one"
+                    .to_string(),
+                200,
+            ),
+        };
+        // SILO's plans: resampled at 0.04, every state a token, at most 30 (reference §2.7).
+        let plan = if build == Build::SiloPickPlace {
+            PlanConfig { epsilon: 0.04, stride: 1, max_len: 30 }
+        } else {
+            PlanConfig { epsilon: 0.04, stride: 2, max_len: 55 }
         };
         let info = TaskInfo {
             id,
             description,
             max_steps,
             layout: stack_plan::layout(cfg.table_half),
-            plan: PlanConfig { epsilon: 0.04, stride: 2, max_len: 55 },
+            plan,
             reward: RewardConfig {
                 eps_agent: 0.03,
                 eps_world: 0.03,
@@ -241,6 +261,7 @@ impl StackTask {
             knocks_done: 0,
             knock_to: KnockTo::Spawn,
             rng: crate::rng(0),
+            silo_side: 1.0,
         }
     }
 
@@ -259,6 +280,24 @@ impl StackTask {
         let mut u = |lo: f32, hi: f32| rng.random_range(lo..=hi);
         let z = |i: usize| (2 * i + 1) as f32 * 0.02;
         match &self.build {
+            Build::SiloPickPlace => {
+                // Everything fixed but the goal's height and the side the plan detours to.
+                let goal = [SILO_GOAL[0], SILO_GOAL[1], SILO_GOAL[2] + u(0.0, 0.01)];
+                self.silo_side = if u(0.0, 1.0) < 0.5 { 1.0 } else { -1.0 };
+                self.home = HOME;
+                let walls = [1.0f32, -1.0]
+                    .map(|s| Wall { centre: [-0.05, s * stack_plan::SILO_WALL_Y, 0.1], half: [0.25, 0.01, 0.2] })
+                    .to_vec();
+                StackLayout {
+                    hand: HOME,
+                    goals: vec![goal],
+                    spawns: vec![SILO_BLOCK],
+                    prebuilt: 0,
+                    plinth: 0.0,
+                    walls,
+                    held_goal: true,
+                }
+            }
             build if build.is_training() => {
                 let prebuilt = u(0.0, 2.999) as usize;
                 let base = [-0.56f32, 0.0];
@@ -295,7 +334,7 @@ impl StackTask {
                 let goals = (0..=prebuilt).map(|i| [goal[0], goal[1], plinth + z(i)]).collect();
                 let mut spawns = vec![[0.0; 3]; prebuilt];
                 spawns.push([spawn[0], spawn[1], 0.02]);
-                StackLayout { hand, goals, spawns, prebuilt, plinth }
+                StackLayout { hand, goals, spawns, prebuilt, plinth, walls: Vec::new(), held_goal: false }
             }
             build => {
                 let (origin, goals, spawn_y): ([f32; 2], Vec<[f32; 3]>, [f32; 2]) = match build {
@@ -339,7 +378,7 @@ impl StackTask {
                 let release = if matches!(build, Build::Tower(_)) { TOWER_RELEASE } else { PYRAMID_RELEASE };
                 self.heights = Heights::test(release);
                 self.home = HOME;
-                StackLayout { hand: HOME, goals, spawns, prebuilt: 0, plinth: 0.0 }
+                StackLayout { hand: HOME, goals, spawns, prebuilt: 0, plinth: 0.0, walls: Vec::new(), held_goal: false }
             }
         }
     }
@@ -416,9 +455,21 @@ impl TaskEnv for StackTask {
     fn plan(&self, _variant: usize) -> Result<Vec<Vec<f32>>, PlanError> {
         let e = self.env();
         let c = e.current();
+        if self.build == Build::SiloPickPlace {
+            let grasp = self.heights.grasp;
+            return Ok(stack_plan::through_wall(e.hand(), e.block(c), e.layout().goals[c], self.silo_side, grasp));
+        }
         Ok(stack_plan::pick_place(e.hand(), e.block(c), e.layout().goals[c], self.home, &self.heights))
     }
     fn plan_drawn(&self, family: PlanFamily, draw: u64) -> Result<Vec<Vec<f32>>, PlanError> {
+        if self.build == Build::SiloPickPlace {
+            // SILO's plan is the task: one that avoids the wall would not test going around it.
+            return if family.is_heuristic() {
+                self.plan(0)
+            } else {
+                Err(PlanError::heuristic_only(&self.info.id, family))
+            };
+        }
         let e = self.env();
         let c = e.current();
         Ok(stack_plan::drawn(family, draw, e.hand(), e.block(c), e.layout().goals[c], self.home, &self.heights))
@@ -436,6 +487,9 @@ impl TaskEnv for StackTask {
         scene["table_half"] = cfg.table_half.into();
         let layout = e.layout();
         scene["goals"] = serde_json::json!(layout.goals);
+        if !layout.walls.is_empty() {
+            scene["walls"] = serde_json::json!(layout.walls);
+        }
         if layout.plinth > 0.0 {
             scene["plinth"] =
                 serde_json::json!({ "at": [layout.goals[0][0], layout.goals[0][1]], "height": layout.plinth });
@@ -845,5 +899,51 @@ mod tests {
         }
         let got: String = h.finalize().iter().map(|b| format!("{b:02x}")).collect();
         assert_eq!(got, GOLDEN_STACK);
+    }
+
+    /// The SILO Pick & Place oracle's episode on seed 7: a change means its physics, plan or oracle changed.
+    const GOLDEN_SILO_ORACLE: &str = "7d1d505b50b586dc7335d6b211f5c4a5eb85127bfe0da0c4c773c29ebbb804ef";
+
+    #[test]
+    fn golden_digest_of_the_silo_pick_place_oracle() {
+        use crate::rollout::{EpisodeOptions, run_episode};
+        use crate::traj_env::{TrajConfig, TrajectoryEnv};
+        let mut env = TrajectoryEnv::new(task::make("silo-pick-place").unwrap(), TrajConfig::default());
+        let mut c = crate::controller::oracle(env.task());
+        let r = run_episode(&mut env, c.as_mut(), 7, &EpisodeOptions::default()).unwrap();
+        assert!(r.success, "{r:?}");
+        assert_eq!(r.digest, GOLDEN_SILO_ORACLE, "{r:?}");
+    }
+
+    #[test]
+    fn silo_plans_pass_through_a_wall_that_stops_the_hand() {
+        let mut t = StackTask::new(Build::SiloPickPlace);
+        let mut sides = [false; 2];
+        for seed in 0..16 {
+            t.reset(seed);
+            let plan = t.plan(0).unwrap();
+            // The middle point lies in a wall's plane, carrying the block; the plan ends on the goal.
+            assert_eq!(plan[2][1].abs(), stack_plan::SILO_WALL_Y);
+            assert!((plan[2][2] - plan[2][5] - t.heights.grasp).abs() < 1e-6);
+            assert_eq!(&plan.last().unwrap()[3..], t.goal().as_slice());
+            sides[(plan[2][1] > 0.0) as usize] = true;
+        }
+        assert_eq!(sides, [true, true], "both walls");
+        // Driven at the wall, the hand stops with its fingers at the wall's face (y = 0.23).
+        t.reset(0);
+        for _ in 0..40 {
+            t.step(&[0.0, 1.0, -0.3, 1.0]).unwrap();
+        }
+        let y = t.env().hand()[1];
+        let face = stack_plan::SILO_WALL_Y - 0.01 - t.env().config().finger_half[1];
+        assert!(y <= face && y > face - 0.01, "the hand reached y = {y}");
+        // Held at the goal, the block counts as placed (the goal hangs in the air).
+        let mut env = crate::traj_env::TrajectoryEnv::new(
+            Box::new(StackTask::new(Build::SiloPickPlace)),
+            crate::traj_env::TrajConfig { early_success: true, ..Default::default() },
+        );
+        let mut c = crate::controller::oracle(env.task());
+        let r = crate::rollout::run_episode(&mut env, c.as_mut(), 3, &Default::default()).unwrap();
+        assert!(r.success, "{r:?}");
     }
 }
