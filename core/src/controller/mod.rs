@@ -6,16 +6,18 @@ mod couch;
 mod drawer;
 mod policy;
 mod stack;
+mod xmagical;
 
 pub use box_pusher::BoxPusherOracle;
 pub use couch::CouchOracle;
 pub use drawer::DrawerOracle;
 pub use policy::{Inputs, PolicyController, gather_inputs, step_input};
 pub use stack::StackOracle;
+pub use xmagical::XMagicalOracle;
 
 use rand::RngExt;
 
-use crate::task::{BoxPusherTask, CouchTask, DrawerTask, StackTask, TaskEnv};
+use crate::task::{BoxPusherTask, CouchTask, DrawerTask, StackTask, TaskEnv, XMagicalTask};
 use crate::traj_env::{TrajObs, TrajectoryEnv};
 
 /// Anything that picks an action from the trajectory env's view.
@@ -52,6 +54,8 @@ pub fn oracle(task: &dyn TaskEnv) -> Box<dyn Controller> {
         Box::new(StackOracle)
     } else if any.is::<DrawerTask>() {
         Box::new(DrawerOracle)
+    } else if any.is::<XMagicalTask>() {
+        Box::new(XMagicalOracle)
     } else {
         panic!("no oracle is paired with task `{}` (controller::oracle)", task.info().id)
     }

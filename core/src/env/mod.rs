@@ -9,6 +9,7 @@ pub mod couch;
 pub mod drawer;
 pub mod stack;
 mod time_limit;
+pub mod xmagical;
 
 pub use box_pusher::{BoxPusher, BoxPusherConfig, BoxPusherLayout, BoxPusherScene, Dynamics, SILO_OBSTACLES};
 pub use time_limit::TimeLimit;

@@ -6,6 +6,7 @@ pub mod couch;
 pub mod drawer;
 mod process;
 pub mod stack;
+pub mod xmagical;
 
 pub use process::{PlanConfig, PlanTokens, ProcessedPlan, resample, subsample};
 

@@ -12,9 +12,11 @@ use crate::reward::RewardConfig;
 
 pub mod drawer;
 pub mod stack;
+pub mod xmagical;
 
 pub use drawer::{DrawerBuild, DrawerTask};
 pub use stack::{Build, StackTask};
+pub use xmagical::XMagicalTask;
 
 /// Static facts about a task: what it is and the defaults its plans and reward use.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -209,6 +211,10 @@ pub fn task_ids() -> Vec<&'static str> {
         "drawer-two",
         "silo-obstacle-push",
         "silo-pick-place",
+        "xmagical-shortstick",
+        "xmagical-mediumstick",
+        "xmagical-longstick",
+        "xmagical-gripper",
     ]
 }
 
@@ -222,6 +228,9 @@ pub fn make(id: &str) -> Result<Box<dyn TaskEnv>, TaskError> {
     }
     if let Some(build) = drawer::parse(id) {
         return Ok(Box::new(DrawerTask::new(build?)));
+    }
+    if let Some(embodiment) = xmagical::parse(id) {
+        return Ok(Box::new(XMagicalTask::new(embodiment)));
     }
     match id {
         "box-pusher" => Ok(Box::new(BoxPusherTask::new(false))),
@@ -676,7 +685,11 @@ mod tests {
                 let plan = task.plan(seed as usize).unwrap_or_else(|e| panic!("{id} seed {seed}: {e}"));
                 let last = plan.last().unwrap();
                 let goal = task.goal();
-                if task.info().layout.has_world() {
+                if id.starts_with("xmagical") {
+                    // SweepToTop: every debris carried up into the band, the agent back below.
+                    assert!(last[3..].iter().step_by(2).all(|y| *y > 0.94), "{id} seed {seed}: {last:?}");
+                    assert!((last[1] + 0.5).abs() < 0.02);
+                } else if task.info().layout.has_world() {
                     // Box Pusher and Block Stacking: the last state's object sits exactly on the goal.
                     assert_eq!(&last[task.info().layout.agent_dims..], goal.as_slice());
                 } else {

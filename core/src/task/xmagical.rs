@@ -1,0 +1,194 @@
+//! X-Magical's SweepToTop as tasks, one per embodiment (`xmagical-<embodiment>`): one plan
+//! family, four bodies (reference §2.5 and §8).
+
+use rand::RngExt;
+
+use super::{TaskEnv, TaskInfo, indexed_body};
+use crate::env::xmagical::{self, DEBRIS, Embodiment, Sweep};
+use crate::env::{Env, EnvError, EnvSpec, Intervention, StepResult, TimeLimit};
+use crate::plan::{self, PlanConfig, PlanError};
+use crate::reward::RewardConfig;
+
+/// SweepToTop with one embodiment.
+pub struct XMagicalTask {
+    env: TimeLimit<Sweep>,
+    info: TaskInfo,
+    /// The order the episode's plans take the debris in (the reference shuffles it per plan).
+    order: [usize; DEBRIS],
+}
+
+/// `xmagical-<embodiment>` → the embodiment.
+pub fn parse(id: &str) -> Option<Embodiment> {
+    Embodiment::from_name(id.strip_prefix("xmagical-")?)
+}
+
+impl XMagicalTask {
+    /// The task for `embodiment`.
+    pub fn new(embodiment: Embodiment) -> Self {
+        let max_steps = embodiment.max_steps();
+        let body = match embodiment.stick_width() {
+            Some(w) => format!("a stick {:.1} r wide", w / xmagical::ROBOT_RADIUS),
+            None => "a two-fingered gripper".to_string(),
+        };
+        let info = TaskInfo {
+            id: format!("xmagical-{}", embodiment.name()),
+            description: format!("X-Magical SweepToTop: sweep three debris into the top band with {body}"),
+            max_steps,
+            layout: plan::xmagical::layout(),
+            // Reference §8: resampled at 0.1, every third state a token (skip 2), at most 48.
+            plan: PlanConfig { epsilon: 0.1, stride: 3, max_len: 48 },
+            reward: RewardConfig {
+                eps_agent: 0.4,
+                eps_world: 0.2,
+                max_skip: 999,
+                w: 30.0,
+                end_bonus: 10.0,
+                end_window: 1,
+                task_weight: 0.2,
+            },
+            sub_goal_ahead: 10,
+            replan_after: max_steps,
+            goal_dim: 2 * DEBRIS,
+            plan_variants: 1,
+        };
+        Self { env: TimeLimit::new(Sweep::new(embodiment), max_steps), info, order: [0, 1, 2] }
+    }
+
+    /// The underlying physics env.
+    pub fn env(&self) -> &Sweep {
+        self.env.inner()
+    }
+
+    fn state(&self) -> ([f32; 2], [[f32; 2]; DEBRIS]) {
+        let e = self.env();
+        (e.robot().0, std::array::from_fn(|i| e.debris(i).0))
+    }
+}
+
+impl Env for XMagicalTask {
+    fn spec(&self) -> &EnvSpec {
+        self.env.spec()
+    }
+    fn reset(&mut self, seed: u64) -> Vec<f32> {
+        // Its own stream, so that the layout of a seed does not depend on the order.
+        let mut rng = crate::rng(seed ^ 0x6f72_6465_72);
+        let mut left = vec![0, 1, 2];
+        self.order = std::array::from_fn(|_| left.remove(rng.random_range(0..left.len())));
+        self.env.reset(seed)
+    }
+    fn step(&mut self, action: &[f32]) -> Result<StepResult, EnvError> {
+        self.env.step(action)
+    }
+}
+
+impl TaskEnv for XMagicalTask {
+    fn info(&self) -> &TaskInfo {
+        &self.info
+    }
+    fn high_level_state(&self) -> Vec<f32> {
+        let (agent, debris) = self.state();
+        plan::xmagical::state(agent, &debris)
+    }
+    /// Each debris' spot in the band above where it lies (what the GC baseline is given).
+    fn goal(&self) -> Vec<f32> {
+        let (_, debris) = self.state();
+        debris.iter().flat_map(|d| [d[0], 1.0]).collect()
+    }
+    fn plan(&self, _variant: usize) -> Result<Vec<Vec<f32>>, PlanError> {
+        let (agent, debris) = self.state();
+        plan::xmagical::heuristic(agent, debris, self.order)
+    }
+    fn plan_from_sketch(&self, sketch: &[[f32; 2]]) -> Result<Vec<Vec<f32>>, PlanError> {
+        let (agent, debris) = self.state();
+        plan::xmagical::from_sketch(agent, debris, sketch)
+    }
+    fn scene(&self) -> serde_json::Value {
+        let mut scene = self.scene_dynamic();
+        let e = self.env();
+        scene["arena_half"] = xmagical::ARENA_HALF.into();
+        scene["goal_bottom"] = xmagical::GOAL_BOTTOM.into();
+        scene["debris_half"] = xmagical::DEBRIS_HALF.into();
+        scene["robot_radius"] = xmagical::ROBOT_RADIUS.into();
+        scene["stick"] = e.embodiment().stick_width().map(|w| [w, xmagical::STICK_DEPTH]).into();
+        scene["embodiment"] = e.embodiment().name().into();
+        // The canvas view's shared fields: the world's half-width and the success band.
+        scene["world_half"] = xmagical::ARENA_HALF.into();
+        scene
+    }
+    fn scene_dynamic(&self) -> serde_json::Value {
+        let e = self.env();
+        let (agent, heading) = e.robot();
+        let debris: Vec<serde_json::Value> = (0..DEBRIS)
+            .map(|i| {
+                let (at, angle) = e.debris(i);
+                serde_json::json!({ "at": at, "angle": angle, "in_goal": xmagical::in_goal(e.debris(i)) })
+            })
+            .collect();
+        serde_json::json!({
+            "kind": "xmagical",
+            "agent": agent,
+            "heading": heading,
+            "fingers": e.finger_polygons(),
+            "debris": debris,
+        })
+    }
+    fn steps(&self) -> usize {
+        self.env.steps()
+    }
+    fn set_max_steps(&mut self, max_steps: usize) {
+        self.env.set_max_steps(max_steps);
+    }
+    fn observe(&self) -> Vec<f32> {
+        self.env().observe()
+    }
+    fn intervene(&mut self, iv: &Intervention) -> Result<(), EnvError> {
+        let i = indexed_body(iv, "debris", DEBRIS)?;
+        self.env.inner_mut().intervene(i, iv)
+    }
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::rollout::{EpisodeOptions, run_episode};
+    use crate::traj_env::{TrajConfig, TrajectoryEnv};
+
+    /// Each embodiment's oracle episode on seed 7 (short, medium, long stick, gripper): a change
+    /// means the physics, the plan or the oracle changed.
+    const GOLDEN: [&str; 4] = [
+        "ecfaa2404c32755dd7676de399ff1ddf651ae1b3588b7ff0c186eacd76edab1e",
+        "011d9dadfeda3630c3aab4325414e3544bddf56c928b85e0582a32cb1520d448",
+        "426fd69ee56170d41a6ad7314bb050e08dacbf3597a850beb044ab16fa328790",
+        "eb29d6ce8e135ba2769343f6b7b9efa26c2aca711bb1ea3ddd8d1d9289f555fa",
+    ];
+
+    #[test]
+    fn golden_digests_of_the_oracle_episodes() {
+        let ids = ["xmagical-shortstick", "xmagical-mediumstick", "xmagical-longstick", "xmagical-gripper"];
+        let got: Vec<String> = ids
+            .iter()
+            .map(|id| {
+                let mut env = TrajectoryEnv::new(crate::task::make(id).unwrap(), TrajConfig::default());
+                let mut c = crate::controller::oracle(env.task());
+                run_episode(&mut env, c.as_mut(), 7, &EpisodeOptions::default()).unwrap().digest
+            })
+            .collect();
+        assert_eq!(got, GOLDEN);
+    }
+
+    #[test]
+    fn one_plan_drives_every_embodiment() {
+        use crate::task::TaskEnv;
+        let plans: Vec<Vec<Vec<f32>>> = ["shortstick", "mediumstick", "longstick", "gripper"]
+            .iter()
+            .map(|e| {
+                let mut t = crate::task::make(&format!("xmagical-{e}")).unwrap();
+                t.reset(3);
+                t.plan(0).unwrap()
+            })
+            .collect();
+        assert!(plans.windows(2).all(|w| w[0] == w[1]), "the same layout gives the same plan for every body");
+    }
+}
