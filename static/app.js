@@ -264,6 +264,13 @@ function drawScene(g, c, s) {
   } else {
     g.strokeStyle = "#9aa3b5"; g.lineWidth = 4; g.strokeRect(2, 2, c.width - 4, c.height - 4);
   }
+  if (s.kind === "xmagical") {
+    // SweepToTop's goal band: everything above its lower edge.
+    const [, y] = toPx([0, s.goal_bottom], c);
+    g.fillStyle = "rgba(31, 157, 85, 0.15)"; g.fillRect(0, 0, c.width, y);
+    g.strokeStyle = "#1f9d55"; g.lineWidth = 1.5; g.beginPath(); g.moveTo(0, y); g.lineTo(c.width, y); g.stroke();
+    return;
+  }
   g.fillStyle = "rgba(31, 157, 85, 0.18)";
   const [gx, gy] = toPx(s.goal, c);
   g.beginPath(); g.arc(gx, gy, scale(s.success_radius, c), 0, 2 * Math.PI); g.fill();
@@ -282,6 +289,25 @@ function drawBodies(g, c, s) {
     g.fillRect(px(-t), px(-k.bar * t), px(2 * t), px(2 * k.bar * t));
     for (const side of [-1, 1]) g.fillRect(px(t), px(side * t * (k.bar - 1) - t), px(2 * t), px(2 * t));
     g.restore();
+    return;
+  }
+  if (s.kind === "xmagical") {
+    for (const d of s.debris) square(g, c, d.at, 2 * s.debris_half, d.in_goal ? "#27ae60" : "#c0392b", d.angle);
+    const [x, y] = toPx(s.agent, c);
+    g.fillStyle = "#2f6fdf";
+    if (s.stick) {
+      // The stick lies across the heading; heading 0 faces +y.
+      const [w, h] = s.stick.map((v) => scale(v, c));
+      g.save(); g.translate(x, y); g.rotate(-s.heading); g.fillRect(-w / 2, -h / 2, w, h); g.restore();
+    } else {
+      g.beginPath(); g.arc(x, y, scale(s.robot_radius, c), 0, 2 * Math.PI); g.fill();
+      g.fillStyle = "#1d4fae";
+      for (const poly of s.fingers) {
+        g.beginPath();
+        poly.forEach((p, i) => { const [px, py] = toPx(p, c); i ? g.lineTo(px, py) : g.moveTo(px, py); });
+        g.closePath(); g.fill();
+      }
+    }
     return;
   }
   const size = 2 * s.half_size;
@@ -340,7 +366,10 @@ function render() {
   drawScene(ctx, world, f.scene);
   const agentPath = f.plan.map((p) => [p[0], p[1]]);
   polyline(ctx, world, agentPath, "rgba(47, 111, 223, 0.55)", 2);
-  if (f.plan[0]?.length >= 4) polyline(ctx, world, f.plan.map(objectOf), "rgba(230, 126, 34, 0.8)", 2);
+  if (f.plan[0]?.length === 8) {
+    // SweepToTop: one path per debris.
+    for (const k of [2, 4, 6]) polyline(ctx, world, f.plan.map((p) => [p[k], p[k + 1]]), "rgba(230, 126, 34, 0.8)", 2);
+  } else if (f.plan[0]?.length >= 4) polyline(ctx, world, f.plan.map(objectOf), "rgba(230, 126, 34, 0.8)", 2);
   const m = f.plan[f.farthest];
   if (m) {
     const rings = m.length >= 4 ? [[[m[0], m[1]], "#2f6fdf"], [objectOf(m), "#e67e22"]] : [[objectOf(m), "#e67e22"]];
@@ -488,6 +517,12 @@ world.addEventListener("mousedown", (e) => {
   if (s.kind === "couch") {
     const grab = s.couch.bar * s.couch.thickness;
     st.drag = Math.hypot(s.couch.centre[0] - xy[0], s.couch.centre[1] - xy[1]) < grab ? "couch" : null;
+    return;
+  }
+  if (s.kind === "xmagical") {
+    // A debris dragged mid-episode: the player's auto re-plan makes a plan from where it lands.
+    const i = s.debris.findIndex((d) => Math.hypot(d.at[0] - xy[0], d.at[1] - xy[1]) < 1.5 * s.debris_half);
+    st.drag = i >= 0 ? `debris${i}` : null;
     return;
   }
   const near = (p) => Math.hypot(p[0] - xy[0], p[1] - xy[1]) < 2 * s.half_size;
@@ -655,10 +690,24 @@ for (const id of ["task", "seed", "controller"]) {
   $(id).onchange = async () => {
     if (id !== "controller") { st.strokes = []; updatePreview(); }
     // Each task family has its own checkpoints.
-    if (id === "task") await loadCheckpointList().catch((e) => showError(String(e.message || e)));
+    if (id === "task") { syncEmbodiment(); await loadCheckpointList().catch((e) => showError(String(e.message || e))); }
     newEpisode();
   };
 }
+
+// X-Magical's embodiment switch: one plan, four bodies. The seed and the sketch stay; the
+// episode restarts with the other body (its own policies, or the oracle).
+function syncEmbodiment() {
+  const m = /^xmagical-(\w+)$/.exec($("task").value);
+  $("embodiment-row").hidden = !m;
+  if (m) $("embodiment").value = m[1];
+}
+$("embodiment").onchange = async () => {
+  $("task").value = `xmagical-${$("embodiment").value}`;
+  await loadCheckpointList().catch((e) => showError(String(e.message || e)));
+  updatePreview();
+  newEpisode();
+};
 for (const id of ["att-layer", "att-head"]) $(id).onchange = render;
 
 $("export").onclick = async () => {
@@ -888,6 +937,7 @@ async function start() {
       $("task").value = wanted;
     }
     if (params.get("seed")) $("seed").value = params.get("seed");
+    syncEmbodiment();
     await loadCheckpointList();
     if (params.get("controller")) $("controller").value = params.get("controller");
     for (let l = 0; l < 4; l++) {
@@ -922,7 +972,7 @@ window.tr2 = {
       plans: cur?.plans ?? 0, planPoints: cur?.plan.length ?? 0, planSource: st.planSource, playing: st.playing,
       attentionInk: inked, stepMs: st.stepMs, prefillMs: st.prefillMs, frameMs: st.frameMs, renderMs: st.renderMs, digest: st.live ? st.digest : null, stepsPerSecond: stepsPerSecond(), playedMs: st.playedMs,
       chartPoints: st.chartData ? st.chartData[0].length : 0, selectedJob: st.selectedJob,
-      box: cur?.scene.box, agent: cur?.scene.agent, goal: cur?.scene.goal, error: $("error").textContent,
+      box: cur?.scene.box, agent: cur?.scene.agent, goal: cur?.scene.goal, debris: cur?.scene.debris, error: $("error").textContent,
       task: $("task").value, blocks: cur?.scene.blocks, current: cur?.scene.current, hand: cur?.scene.hand,
       goals: st.staticScene?.goals, layout: st.layout, open: cur?.scene.open, target: cur?.scene.target, aabb: cur?.scene.aabb, executable: cur?.scene.kind === "stack" ? executable().length : 0,
       sketch: sketchPoints(),

@@ -125,6 +125,30 @@ fn open_drawer_works_in_headless_chromium() {
 }
 
 #[test]
+fn xmagical_bodies_switch_and_match_native_in_headless_chromium() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let Some((chromium, e2e, pkg)) = browser_setup() else { return };
+    let seed = 2;
+    let digest = |id: &str| {
+        let mut env = TrajectoryEnv::new(task::make(id).unwrap(), TrajConfig::default());
+        let mut oracle = tr2_core::controller::oracle(env.task());
+        run_episode(&mut env, oracle.as_mut(), seed, &EpisodeOptions::default()).unwrap().digest
+    };
+    let (short, gripper) = (digest("xmagical-shortstick"), digest("xmagical-gripper"));
+    let result = run_script(
+        "xmagical.mjs",
+        &chromium,
+        &e2e,
+        pkg,
+        &[("SEED", seed.to_string()), ("SHORT_DIGEST", short.clone()), ("GRIPPER_DIGEST", gripper.clone())],
+    );
+    eprintln!("x-magical in the browser: {result:#}");
+    assert_eq!(result["short"]["digest"], short.as_str());
+    assert_eq!(result["gripper"]["digest"], gripper.as_str());
+    assert!(result["plans_after_drag"].as_u64() >= Some(2));
+}
+
+#[test]
 fn the_workbench_works_in_headless_chromium() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let Some((chromium, e2e, pkg)) = browser_setup() else { return };
