@@ -125,6 +125,27 @@ fn open_drawer_works_in_headless_chromium() {
 }
 
 #[test]
+fn silo_tasks_play_in_headless_chromium_as_natively() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let Some((chromium, e2e, pkg)) = browser_setup() else { return };
+    let cases: Vec<serde_json::Value> = [("silo-obstacle-push", 7u64), ("silo-pick-place", 3)]
+        .iter()
+        .map(|&(id, seed)| {
+            let mut env = TrajectoryEnv::new(task::make(id).unwrap(), TrajConfig::default());
+            let mut oracle = tr2_core::controller::oracle(env.task());
+            let r = run_episode(&mut env, oracle.as_mut(), seed, &EpisodeOptions::default()).unwrap();
+            serde_json::json!({"task": id, "seed": seed, "digest": r.digest, "success": r.success})
+        })
+        .collect();
+    let result = run_script("oracle.mjs", &chromium, &e2e, pkg, &[("CASES", serde_json::json!(cases).to_string())]);
+    eprintln!("silo in the browser: {result:#}");
+    for (native, browser) in cases.iter().zip(result.as_array().expect("one result per case")) {
+        assert_eq!(native["digest"], browser["digest"], "{}", native["task"]);
+        assert_eq!(native["success"], browser["success"], "{}", native["task"]);
+    }
+}
+
+#[test]
 fn xmagical_bodies_switch_and_match_native_in_headless_chromium() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let Some((chromium, e2e, pkg)) = browser_setup() else { return };
