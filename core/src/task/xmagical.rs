@@ -71,7 +71,7 @@ impl Env for XMagicalTask {
     }
     fn reset(&mut self, seed: u64) -> Vec<f32> {
         // Its own stream, so that the layout of a seed does not depend on the order.
-        let mut rng = crate::rng(seed ^ 0x6f72_6465_72);
+        let mut rng = crate::rng(seed ^ 0x006f_7264_6572);
         let mut left = vec![0, 1, 2];
         self.order = std::array::from_fn(|_| left.remove(rng.random_range(0..left.len())));
         self.env.reset(seed)
@@ -180,7 +180,6 @@ mod tests {
 
     #[test]
     fn one_plan_drives_every_embodiment() {
-        use crate::task::TaskEnv;
         let plans: Vec<Vec<Vec<f32>>> = ["shortstick", "mediumstick", "longstick", "gripper"]
             .iter()
             .map(|e| {
