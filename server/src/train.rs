@@ -466,7 +466,9 @@ mod tests {
         for entry in std::fs::read_dir(&dir).unwrap() {
             let p = entry.unwrap().path();
             let cfg = load_config(&p, &[], None).unwrap_or_else(|e| panic!("{}: {e:#}", p.display()));
-            assert_eq!(cfg.ppo.steps_per_epoch, 20_000, "{}", p.display());
+            // The reference's epochs: 20,000 steps, 10,000 for SILO's Obstacle Push (reference §8).
+            let want = if cfg.task == "silo-obstacle-push" { 10_000 } else { 20_000 };
+            assert_eq!(cfg.ppo.steps_per_epoch, want, "{}", p.display());
             n += 1;
         }
         assert!(n >= 13, "only {n} configs in {}", dir.display());
