@@ -49,6 +49,22 @@ const PAPER: [(&str, [(f64, f64); 4]); 15] = [
     ("drawer-two", [(18.1, 3.0), (15.6, 6.9), (7.5, 2.1), (0.0, 0.0)]),
 ];
 
+/// The paper's comparisons beyond Table 1, one task each (mean ± s.e. in %, 3 training seeds × 128
+/// episodes): TR²-GPT2, and the method the paper sets it against with that method's figure.
+pub const BEYOND_TABLE_1: [(&str, (f64, f64), (&str, f64)); 6] = [
+    ("silo-obstacle-push", (95.3, 1.1), ("SILO", 70.0)),
+    ("silo-pick-place", (100.0, 0.0), ("SILO", 95.0)),
+    ("xmagical-shortstick", (79.0, 3.6), ("XIRL", 81.4)),
+    ("xmagical-mediumstick", (96.9, 1.5), ("XIRL", 88.1)),
+    ("xmagical-longstick", (100.0, 0.0), ("XIRL", 100.0)),
+    ("xmagical-gripper", (63.3, 4.3), ("XIRL", 72.3)),
+];
+
+/// The tasks a model is reported on: its family's (Table 1), else its own.
+fn report_tasks(m: &Model) -> Vec<&str> {
+    FAMILY_TASKS.iter().find(|(f, _)| *f == family(&m.task)).map_or_else(|| vec![m.task.as_str()], |(_, t)| t.to_vec())
+}
+
 /// What `tr2 report` does.
 pub struct ReportArgs {
     /// Use the results recorded in the registry instead of evaluating.
@@ -114,9 +130,8 @@ fn measure(
     let ck = Checkpoint::load(&file, &device).with_context(|| format!("loading {}", file.display()))?;
     let dynamics: Dynamics = ck.header.dynamics.parse().map_err(anyhow::Error::msg)?;
     let pool = train_pool(&file);
-    let tasks = FAMILY_TASKS.iter().find(|(f, _)| *f == family(&m.task)).map_or(&[][..], |(_, t)| t);
     let mut out = Vec::new();
-    let mut runs: Vec<(&str, Option<PoolSpec>)> = tasks.iter().map(|t| (*t, None)).collect();
+    let mut runs: Vec<(&str, Option<PoolSpec>)> = report_tasks(m).into_iter().map(|t| (t, None)).collect();
     if let Some(p) = pool {
         runs.insert(1, (m.task.as_str(), Some(p)));
     }
@@ -205,6 +220,32 @@ fn table(reg: &Registry) -> String {
             "\nSeeds: {}. Curves: `img/{fam}-success.svg`, `img/{fam}-return.svg`.",
             seeds.into_iter().collect::<Vec<_>>().join("; ")
         );
+    }
+    let beyond: Vec<&Model> =
+        reg.models.iter().filter(|m| BEYOND_TABLE_1.iter().any(|(t, _, _)| *t == m.task)).collect();
+    if !beyond.is_empty() {
+        md.push_str("\n## SILO and X-Magical (the paper's Table 2 and appendix table)\n\n");
+        md.push_str("Paper: mean ± s.e. over 3 training seeds × 128 episodes.\n\n");
+        md.push_str("| task | paper TR²-GPT2 | the paper's comparison | ours |\n|---|---|---|---|\n");
+        for (task, (mean, se), (other, figure)) in BEYOND_TABLE_1 {
+            let ours: Vec<String> = beyond
+                .iter()
+                .filter(|m| m.task == task)
+                .filter_map(|m| {
+                    let r = m.results.iter().find(|r| r.task == task && !r.pool)?;
+                    Some(format!(
+                        "{} (`{}`, {}; {} episodes from seed {})",
+                        cell(Some(r)),
+                        m.path,
+                        trained_by(m),
+                        r.episodes,
+                        r.seed
+                    ))
+                })
+                .collect();
+            let ours = if ours.is_empty() { "—".to_string() } else { ours.join("; ") };
+            let _ = writeln!(md, "| {task} | {mean:.1} ± {se:.1} | {other} {figure:.1} | {ours} |");
+        }
     }
     md
 }
