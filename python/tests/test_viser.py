@@ -29,6 +29,7 @@ def free_port() -> int:
 SCENES = {
     "stack-tower-2": (b"/table", b"/goals/0", b"/blocks/0", b"/hand", b"/plan/hand", b"/plan/tokens", b"/drag/block0"),
     "drawer-train": (b"/carcass", b"/drawers/0/box0", b"/pad_top", b"/plan/hand", b"/plan/object", b"/drag/drawer0"),
+    "xmagical-gripper": (b"/goal", b"/debris/0", b"/robot", b"/plan/hand", b"/plan/tokens", b"/drag/debris2"),
 }
 
 

@@ -77,6 +77,20 @@ class Viewer:
                 self.handles[side] = sc.add_box(f"/finger_{side}", color=(90, 90, 90), dimensions=tuple(2 * v for v in fh))
             for i in range(len(s["goals"])):
                 self._add_block(i)
+        elif self.kind == "xmagical":
+            a, d = s["arena_half"], s["debris_half"]
+            sc.add_box("/floor", color=(235, 235, 235), dimensions=(2 * a, 2 * a, 0.01), position=(0, 0, -0.005))
+            band = a - s["goal_bottom"]
+            sc.add_box("/goal", color=(80, 200, 120), dimensions=(2 * a, band, 0.01), position=(0, a - band / 2, 0.0), opacity=0.4)
+            for i, b in enumerate(s["debris"]):
+                self.handles[f"debris{i}"] = sc.add_box(f"/debris/{i}", color=(220, 80, 80), dimensions=(2 * d, 2 * d, 2 * d))
+                self._add_gizmo(f"debris{i}", (*b["at"], d))
+            if s["stick"]:
+                w, depth = s["stick"]
+                self.handles["robot"] = sc.add_box("/robot", color=(60, 110, 220), dimensions=(w, depth, 0.1))
+            else:
+                r = s["robot_radius"]
+                self.handles["robot"] = sc.add_icosphere("/robot", radius=r, color=(60, 110, 220))
         elif self.kind == "box-pusher":
             w, h = s["world_half"], s["half_size"]
             sc.add_box("/floor", color=(235, 235, 235), dimensions=(2 * w, 2 * w, 0.01), position=(0, 0, -0.005))
@@ -200,6 +214,17 @@ class Viewer:
             path_hand = [p[0:3] for p in f["plan"]]
             path_obj = [p[3:6] for p in f["plan"]]
             tokens = np.array([t[0:3] for t in f["tokens"]], np.float32)
+        elif self.kind == "xmagical":
+            d = self.static["debris_half"]
+            self.handles["robot"].position = (*sc["agent"], 0.05)
+            self.handles["robot"].wxyz = _yaw(sc["heading"])
+            for i, b in enumerate(sc["debris"]):
+                self.handles[f"debris{i}"].position = (*b["at"], d)
+                self.handles[f"debris{i}"].wxyz = _yaw(b["angle"])
+            path_hand = [(p[0], p[1], 0.01) for p in f["plan"]]
+            # The plan moves one debris at a time: draw the path of the first one.
+            path_obj = [(p[2], p[3], 0.01) for p in f["plan"]]
+            tokens = np.array([(t[0], t[1], 0.02) for t in f["tokens"]], np.float32)
         elif self.kind == "box-pusher":
             h = self.static["half_size"]
             self.handles["agent"].position = (*sc["agent"], h)
