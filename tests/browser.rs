@@ -134,10 +134,10 @@ fn silo_tasks_play_in_headless_chromium_as_natively() {
             let mut env = TrajectoryEnv::new(task::make(id).unwrap(), TrajConfig::default());
             let mut oracle = tr2_core::controller::oracle(env.task());
             let r = run_episode(&mut env, oracle.as_mut(), seed, &EpisodeOptions::default()).unwrap();
-            serde_json::json!({"task": id, "seed": seed, "digest": r.digest, "success": r.success})
+            serde_json::json!({"task": id, "seed": seed, "policy": "oracle", "digest": r.digest, "success": r.success})
         })
         .collect();
-    let result = run_script("oracle.mjs", &chromium, &e2e, pkg, &[("CASES", serde_json::json!(cases).to_string())]);
+    let result = run_script("policy.mjs", &chromium, &e2e, pkg, &[("CASES", serde_json::json!(cases).to_string())]);
     eprintln!("silo in the browser: {result:#}");
     for (native, browser) in cases.iter().zip(result.as_array().expect("one result per case")) {
         assert_eq!(native["digest"], browser["digest"], "{}", native["task"]);

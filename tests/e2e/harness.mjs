@@ -18,5 +18,16 @@ export async function openPage(args, waitTimeout) {
   page.on("requestfailed", (r) => problems.push(`request failed: ${r.url()}`));
   const state = () => page.evaluate(() => window.tr2.state());
   const waitFor = (fn, arg, timeout = waitTimeout) => page.waitForFunction(fn, arg, { timeout, polling: 50 });
-  return { browser, page, problems, state, waitFor };
+  // Plays the loaded episode from its start at 8× without re-planning, as the native rollouts
+  // it is compared with do, and returns the state at its end.
+  const playFromStart = async (timeout = 120000) => {
+    await page.uncheck("#auto-replan");
+    await page.click("#reset");
+    await waitFor(() => window.tr2.state().frames === 1);
+    await page.selectOption("#speed", "8");
+    await page.click("#play");
+    await waitFor(() => window.tr2.state().done, undefined, timeout);
+    return state();
+  };
+  return { browser, page, problems, state, waitFor, playFromStart };
 }

@@ -9,7 +9,7 @@ import assert from "node:assert/strict";
 import { openPage } from "./harness.mjs";
 
 const env = process.env;
-const { browser, page, problems, state, waitFor } = await openPage(["--disable-gpu"], 60000);
+const { browser, page, problems, state, waitFor, playFromStart } = await openPage(["--disable-gpu"], 60000);
 const result = {};
 
 async function worldPoint(x, y) {
@@ -18,21 +18,11 @@ async function worldPoint(x, y) {
   return [box.x + (x + h) / (2 * h) * box.width, box.y + (h - y) / (2 * h) * box.height];
 }
 
-async function playOracle() {
-  await page.uncheck("#auto-replan");
-  await page.click("#reset");
-  await waitFor(() => window.tr2.state().frames === 1);
-  await page.selectOption("#speed", "8");
-  await page.click("#play");
-  await waitFor(() => window.tr2.state().done, undefined, 120000);
-  return state();
-}
-
 // 1. The short stick's oracle episode equals the native one.
 await page.goto(`${env.TR2_URL}/?task=xmagical-shortstick&seed=${env.SEED}`);
 await waitFor(() => window.tr2 && window.tr2.state().ready && window.tr2.state().frames === 1);
 assert.ok(await page.locator("#embodiment-row").isVisible(), "the embodiment switch is shown");
-let s = await playOracle();
+let s = await playFromStart();
 assert.equal(s.digest, env.SHORT_DIGEST, "short stick: browser and native digests");
 result.short = { success: s.success, steps: s.step, digest: s.digest };
 await page.screenshot({ path: `${env.SHOTS}/18-xmagical-shortstick.png` });
@@ -40,7 +30,7 @@ await page.screenshot({ path: `${env.SHOTS}/18-xmagical-shortstick.png` });
 // 2. The switch: the same seed with the gripper.
 await page.selectOption("#embodiment", "gripper");
 await waitFor(() => window.tr2.state().task === "xmagical-gripper" && window.tr2.state().frames === 1);
-s = await playOracle();
+s = await playFromStart();
 assert.equal(s.digest, env.GRIPPER_DIGEST, "gripper: browser and native digests");
 result.gripper = { success: s.success, steps: s.step, digest: s.digest };
 await page.screenshot({ path: `${env.SHOTS}/19-xmagical-gripper.png` });

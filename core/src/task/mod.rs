@@ -288,6 +288,17 @@ fn parse_stack(id: &str) -> Option<Result<Build, TaskError>> {
     }
 }
 
+/// Box Pusher's matching and reward constants (reference §8).
+const BOX_PUSHER_REWARD: RewardConfig = RewardConfig {
+    eps_agent: 0.4,
+    eps_world: 0.1,
+    max_skip: 15,
+    w: 10.0,
+    end_bonus: 5.0,
+    end_window: 1,
+    task_weight: 0.1,
+};
+
 /// Box Pusher (train) and Box Pusher w/ Obstacles (test) as tasks.
 pub struct BoxPusherTask {
     env: TimeLimit<BoxPusher>,
@@ -310,15 +321,7 @@ impl BoxPusherTask {
             max_steps: 200,
             layout: plan::box_pusher::layout(world),
             plan: PlanConfig { epsilon: 0.1, stride: 3, max_len: 32 },
-            reward: RewardConfig {
-                eps_agent: 0.4,
-                eps_world: 0.1,
-                max_skip: 15,
-                w: 10.0,
-                end_bonus: 5.0,
-                end_window: 1,
-                task_weight: 0.1,
-            },
+            reward: BOX_PUSHER_REWARD,
             sub_goal_ahead: 15,
             replan_after: 100,
             goal_dim: 2,
@@ -339,15 +342,8 @@ impl BoxPusherTask {
             max_steps: 50,
             layout: plan::box_pusher::layout(cfg.world_half),
             plan: PlanConfig { epsilon: 0.1, stride: 2, max_len: 12 },
-            reward: RewardConfig {
-                eps_agent: 0.4,
-                eps_world: 0.3,
-                max_skip: 15,
-                w: 10.0,
-                end_bonus: 5.0,
-                end_window: 1,
-                task_weight: 0.1,
-            },
+            // Box Pusher's, with the world threshold 0.3 (reference §8).
+            reward: RewardConfig { eps_world: 0.3, ..BOX_PUSHER_REWARD },
             sub_goal_ahead: 15,
             replan_after: 50,
             goal_dim: 2,
