@@ -16,6 +16,7 @@ const POLICY: &str = "box-pusher-gpt2-warm/best_return.safetensors";
 const COUCH_POLICY: &str = "couch-gpt2-ft/best_validation.safetensors";
 const STACK_POLICY: &str = "stack-gpt2-lift-home-plinth-247/latest.safetensors";
 const DRAWER_POLICY: &str = "drawer-gpt2-warm/latest.safetensors";
+const XMAGICAL_POLICY: &str = "xmagical-longstick-gpt2/best_validation.safetensors";
 
 /// How far a browser action may be from the native one: burn-flex's native (AVX/FMA, rayon) and
 /// wasm simd128 kernels sum in different orders, so the last bits of an action may differ.
@@ -268,6 +269,7 @@ fn shipped_policies_act_in_the_browser_as_natively() {
         ("couch-short-3", COUCH_POLICY, 3),
         ("stack-train", STACK_POLICY, 3),
         ("drawer-train", DRAWER_POLICY, 3),
+        ("xmagical-longstick", XMAGICAL_POLICY, 3),
     ];
     let json: Vec<_> = cases.iter().map(|(t, p, s)| serde_json::json!({"task": t, "policy": p, "seed": s})).collect();
     let result = run_script("policy.mjs", &chromium, &e2e, pkg, &[("CASES", serde_json::json!(json).to_string())]);
