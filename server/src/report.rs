@@ -49,9 +49,12 @@ const PAPER: [(&str, [(f64, f64); 4]); 15] = [
     ("drawer-two", [(18.1, 3.0), (15.6, 6.9), (7.5, 2.1), (0.0, 0.0)]),
 ];
 
-/// The paper's comparisons beyond Table 1, one task each (mean ± s.e. in %, 3 training seeds × 128
-/// episodes): TR²-GPT2, and the method the paper sets it against with that method's figure.
-pub const BEYOND_TABLE_1: [(&str, (f64, f64), (&str, f64)); 6] = [
+/// One of the paper's comparisons beyond Table 1: the task, TR²-GPT2's mean ± s.e. (%), and the
+/// method the paper sets it against with that method's figure.
+type Comparison = (&'static str, (f64, f64), (&'static str, f64));
+
+/// The paper's comparisons beyond Table 1 (3 training seeds × 128 episodes).
+pub const BEYOND_TABLE_1: [Comparison; 6] = [
     ("silo-obstacle-push", (95.3, 1.1), ("SILO", 70.0)),
     ("silo-pick-place", (100.0, 0.0), ("SILO", 95.0)),
     ("xmagical-shortstick", (79.0, 3.6), ("XIRL", 81.4)),
