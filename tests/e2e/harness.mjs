@@ -29,5 +29,12 @@ export async function openPage(args, waitTimeout) {
     await waitFor(() => window.tr2.state().done, undefined, timeout);
     return state();
   };
-  return { browser, page, problems, state, waitFor, playFromStart };
+  // Drags the mouse from one page point to another in `steps` moves, as a person's drag.
+  const drag = async ([x0, y0], [x1, y1], steps = 15) => {
+    await page.mouse.move(x0, y0);
+    await page.mouse.down();
+    for (let i = 1; i <= steps; i++) await page.mouse.move(x0 + (x1 - x0) * i / steps, y0 + (y1 - y0) * i / steps);
+    await page.mouse.up();
+  };
+  return { browser, page, problems, state, waitFor, playFromStart, drag };
 }

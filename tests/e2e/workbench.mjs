@@ -7,7 +7,7 @@ import assert from "node:assert/strict";
 import { openPage } from "./harness.mjs";
 
 const env = process.env;
-const { browser, page, problems, state, waitFor } = await openPage(["--disable-gpu"], 60000);
+const { browser, page, problems, state, waitFor, drag } = await openPage(["--disable-gpu"], 60000);
 const result = {};
 
 async function worldPoint(x, y) {
@@ -71,10 +71,7 @@ s = await state();
 const [dx, dy] = await worldPoint(s.box[0], s.box[1]);
 const away = [-s.goal[0] * 0.8, -s.goal[1] * 0.8];
 const [ax, ay] = await worldPoint(away[0], away[1]);
-await page.mouse.move(dx, dy);
-await page.mouse.down();
-for (let i = 1; i <= 15; i++) await page.mouse.move(dx + (ax - dx) * i / 15, dy + (ay - dy) * i / 15);
-await page.mouse.up();
+await drag([dx, dy], [ax, ay]);
 await page.selectOption("#speed", "4");
 await page.click("#play");
 await waitFor(() => window.tr2.state().plans >= 2 || window.tr2.state().done, undefined, 120000);

@@ -9,7 +9,7 @@ import assert from "node:assert/strict";
 import { openPage } from "./harness.mjs";
 
 const env = process.env;
-const { browser, page, problems, state, waitFor, playFromStart } = await openPage(["--disable-gpu"], 60000);
+const { browser, page, problems, state, waitFor, playFromStart, drag } = await openPage(["--disable-gpu"], 60000);
 const result = {};
 
 async function worldPoint(x, y) {
@@ -49,10 +49,7 @@ s = await state();
 const d = s.debris.find((x) => !x.in_goal);
 const [dx, dy] = await worldPoint(d.at[0], d.at[1]);
 const [ax, ay] = await worldPoint(-d.at[0] * 0.5, -0.9);
-await page.mouse.move(dx, dy);
-await page.mouse.down();
-for (let i = 1; i <= 15; i++) await page.mouse.move(dx + (ax - dx) * i / 15, dy + (ay - dy) * i / 15);
-await page.mouse.up();
+await drag([dx, dy], [ax, ay]);
 await page.selectOption("#speed", "4");
 await page.click("#play");
 await waitFor(() => window.tr2.state().plans >= 2 || window.tr2.state().done, undefined, 120000);
