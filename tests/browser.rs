@@ -105,14 +105,20 @@ fn block_stacking_works_in_headless_chromium() {
     assert!(result["plans_after"].as_u64() > result["plans_before_knock"].as_u64());
 }
 
+/// The scripted oracle's episode of `task_id` from `seed`, natively, without re-planning (as the
+/// browser scripts play it).
+fn native_oracle_episode(task_id: &str, seed: u64) -> EpisodeReport {
+    let mut env = TrajectoryEnv::new(task::make(task_id).unwrap(), TrajConfig::default());
+    let mut oracle = tr2_core::controller::oracle(env.task());
+    run_episode(&mut env, oracle.as_mut(), seed, &EpisodeOptions::default()).unwrap()
+}
+
 #[test]
 fn open_drawer_works_in_headless_chromium() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let Some((chromium, e2e, pkg)) = browser_setup() else { return };
     let seed = 3;
-    let mut env = TrajectoryEnv::new(task::make("drawer-train").unwrap(), TrajConfig::default());
-    let mut oracle = tr2_core::controller::oracle(env.task());
-    let native = run_episode(&mut env, oracle.as_mut(), seed, &EpisodeOptions::default()).unwrap();
+    let native = native_oracle_episode("drawer-train", seed);
     let result = run_script(
         "drawer.mjs",
         &chromium,
@@ -132,9 +138,7 @@ fn silo_tasks_play_in_headless_chromium_as_natively() {
     let cases: Vec<serde_json::Value> = [("silo-obstacle-push", 7u64), ("silo-pick-place", 3)]
         .iter()
         .map(|&(id, seed)| {
-            let mut env = TrajectoryEnv::new(task::make(id).unwrap(), TrajConfig::default());
-            let mut oracle = tr2_core::controller::oracle(env.task());
-            let r = run_episode(&mut env, oracle.as_mut(), seed, &EpisodeOptions::default()).unwrap();
+            let r = native_oracle_episode(id, seed);
             serde_json::json!({"task": id, "seed": seed, "policy": "oracle", "digest": r.digest, "success": r.success})
         })
         .collect();
@@ -151,12 +155,10 @@ fn xmagical_bodies_switch_and_match_native_in_headless_chromium() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let Some((chromium, e2e, pkg)) = browser_setup() else { return };
     let seed = 2;
-    let digest = |id: &str| {
-        let mut env = TrajectoryEnv::new(task::make(id).unwrap(), TrajConfig::default());
-        let mut oracle = tr2_core::controller::oracle(env.task());
-        run_episode(&mut env, oracle.as_mut(), seed, &EpisodeOptions::default()).unwrap().digest
-    };
-    let (short, gripper) = (digest("xmagical-shortstick"), digest("xmagical-gripper"));
+    let (short, gripper) = (
+        native_oracle_episode("xmagical-shortstick", seed).digest,
+        native_oracle_episode("xmagical-gripper", seed).digest,
+    );
     let result = run_script(
         "xmagical.mjs",
         &chromium,
@@ -176,10 +178,8 @@ fn the_workbench_works_in_headless_chromium() {
     let Some((chromium, e2e, pkg)) = browser_setup() else { return };
 
     // Native references: the oracle's digest, a seed the checkpoint solves, and one it runs to the time limit.
-    let mut env = TrajectoryEnv::new(task::make("box-pusher").unwrap(), TrajConfig::default());
-    let mut oracle = tr2_core::controller::oracle(env.task());
     let oracle_seed = 7;
-    let oracle = run_episode(&mut env, oracle.as_mut(), oracle_seed, &EpisodeOptions::default()).unwrap();
+    let oracle = native_oracle_episode("box-pusher", oracle_seed);
     let episodes = policy_episodes();
     let solved = episodes.iter().find(|r| r.success).expect("the shipped checkpoint solves no seed in 0..128");
     let long = episodes.iter().find(|r| !r.success).expect("a full-length episode for timing");

@@ -9,7 +9,7 @@ import assert from "node:assert/strict";
 import { openPage } from "./harness.mjs";
 
 const env = process.env;
-const { browser, page, problems, state, waitFor } =
+const { browser, page, problems, state, waitFor, playFromStart } =
   await openPage(["--use-angle=swiftshader", "--enable-unsafe-swiftshader"], 120000);
 const result = {};
 
@@ -25,13 +25,7 @@ await page.goto(`${env.TR2_URL}/?task=drawer-train&seed=${env.SEED}`);
 await waitFor(() => window.tr2 && window.tr2.state().ready && window.tr2.state().frames === 1);
 assert.ok(await page.locator("#drawer3d").isVisible(), "the drawer view is shown");
 assert.ok(!(await page.locator("#world").isVisible()), "the 2-D canvas is hidden");
-await page.uncheck("#auto-replan");
-await page.click("#reset");
-await waitFor(() => window.tr2.state().frames === 1);
-await page.selectOption("#speed", "8");
-await page.click("#play");
-await waitFor(() => window.tr2.state().done);
-let s = await state();
+let s = await playFromStart();
 assert.ok(s.success, `the oracle opens the drawer: ${JSON.stringify({ step: s.step })}`);
 assert.equal(s.digest, env.ORACLE_DIGEST, "browser and native digests of the oracle episode");
 result.oracle_steps = s.step;

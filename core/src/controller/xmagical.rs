@@ -6,12 +6,12 @@
 //! row that a stick turned sideways clears it. It reads the observation and the embodiment only.
 
 use super::Controller;
-use crate::env::xmagical::{ARENA_HALF, DEBRIS, DEBRIS_HALF, Embodiment, ROBOT_RADIUS, STICK_DEPTH};
+use crate::env::xmagical::{ARENA_HALF, DEBRIS, DEBRIS_HALF, Embodiment, ROBOT_RADIUS, STICK_DEPTH, wrap_angle};
 use crate::task::XMagicalTask;
 use crate::traj_env::{TrajObs, TrajectoryEnv};
 
 /// A debris counts as swept once its centre is this high: its box lies inside the band turned
-/// up to 35° (the observation does not say how a debris is turned; one pushed along a wall turns).
+/// up to about 17° (the observation does not say how a debris is turned).
 const SWEPT_Y: f32 = 0.9;
 /// Spare room between the robot and the debris row while moving across.
 const CLEARANCE: f32 = 0.03;
@@ -46,12 +46,6 @@ fn segment_distance(a: [f32; 2], b: [f32; 2], p: [f32; 2]) -> f32 {
     libm::hypotf(e[0] - t * d[0], e[1] - t * d[1])
 }
 
-/// An angle in (−π, π].
-fn wrap(a: f32) -> f32 {
-    let t = std::f32::consts::TAU;
-    a - t * libm::floorf((a + std::f32::consts::PI) / t)
-}
-
 /// The turn command that closes `err` radians in about one step (the env spins at turn/0.0125
 /// rad/s for 0.125 s, capped at 2.5 rad/s).
 fn turn(err: f32) -> f32 {
@@ -67,10 +61,10 @@ fn drive(pos: [f32; 2], heading: f32, target: [f32; 2], reverse: bool) -> [f32; 
         return [0.0, 0.0];
     }
     // Facing θ moves along (−sin θ, cos θ).
-    let mut err = wrap(libm::atan2f(-d[0], d[1]) - heading);
+    let mut err = wrap_angle(libm::atan2f(-d[0], d[1]) - heading);
     let mut dir = 1.0;
     if reverse && err.abs() > std::f32::consts::FRAC_PI_2 {
-        err = wrap(err + std::f32::consts::PI);
+        err = wrap_angle(err + std::f32::consts::PI);
         dir = -1.0;
     }
     // Braking from full speed takes about 7 cm (5 N on 1 kg); cos(err) slows the drive while it turns.
@@ -90,17 +84,15 @@ impl XMagicalOracle {
                 lines.push((debris[i][0] + debris[j][0]) / 2.0);
             }
         }
-        let takes = |c: f32| left.iter().filter(|&&i| (debris[i][0] - c).abs() <= cover + 1e-3).count();
+        let taken = |c: f32| left.iter().copied().filter(move |&i| (debris[i][0] - c).abs() <= cover + 1e-3);
         let best = lines
             .iter()
             .copied()
-            .max_by(|&a, &b| takes(a).cmp(&takes(b)).then((b - pos[0]).abs().total_cmp(&(a - pos[0]).abs())))
+            .max_by(|&a, &b| {
+                taken(a).count().cmp(&taken(b).count()).then((b - pos[0]).abs().total_cmp(&(a - pos[0]).abs()))
+            })
             .expect("some debris is left");
-        let low = left
-            .iter()
-            .filter(|&&i| (debris[i][0] - best).abs() <= cover + 1e-3)
-            .map(|&i| debris[i][1])
-            .fold(f32::INFINITY, f32::min);
+        let low = taken(best).map(|i| debris[i][1]).fold(f32::INFINITY, f32::min);
         (best, low)
     }
 
@@ -136,7 +128,7 @@ impl XMagicalOracle {
         if libm::hypotf(stand[0] - pos[0], stand[1] - pos[1]) > 0.04 {
             return drive(pos, heading, stand, true);
         }
-        [0.0, turn(wrap(-heading))]
+        [0.0, turn(wrap_angle(-heading))]
     }
 }
 

@@ -153,9 +153,6 @@ pub struct Sweep {
     solved: bool,
 }
 
-/// The bodies a person may move in the workbench.
-pub const MOVABLE: &[&str] = &["debris0", "debris1", "debris2"];
-
 impl Sweep {
     /// The env for `embodiment`; call [`Env::reset`] before stepping.
     pub fn new(embodiment: Embodiment) -> Self {
@@ -333,7 +330,7 @@ impl Sweep {
     /// Finger `i`'s angle relative to the robot body.
     fn finger_angle(&self, i: usize) -> f32 {
         let body = self.world.bodies[self.robot].rotation().angle();
-        wrap(self.world.bodies[self.fingers[i].0].rotation().angle() - body)
+        wrap_angle(self.world.bodies[self.fingers[i].0].rotation().angle() - body)
     }
 
     /// How many debris lie wholly inside the goal band.
@@ -384,10 +381,12 @@ impl Sweep {
     /// commanded velocity, and the debris' capped ground friction.
     fn apply_forces(&mut self, speed: f32, spin: f32, dt: f32) {
         let bodies = &mut self.world.bodies;
+        // The drive moves the gripper's fingers with the disc.
+        let fingers: f32 = self.fingers.iter().map(|f| bodies[f.0].mass()).sum();
         let robot = &mut bodies[self.robot];
         let th = robot.rotation().angle();
         let want = Vector::new(-libm::sinf(th), libm::cosf(th)) * speed;
-        let mass = robot.mass() + if self.fingers.is_empty() { 0.0 } else { 0.25 };
+        let mass = robot.mass() + fingers;
         let force = cap((want - robot.linvel()) * (mass / dt), DRIVE_FORCE);
         let inertia = 1.0 / robot.mass_properties().effective_world_inv_inertia.max(1e-9);
         let torque = ((spin - robot.angvel()) * inertia / dt).clamp(-DRIVE_TORQUE, DRIVE_TORQUE);
@@ -456,8 +455,9 @@ impl Env for Sweep {
             self.drive_fingers(open);
             self.world.step();
         }
-        let score = self.in_goal() as f32 / DEBRIS as f32;
-        self.solved |= self.in_goal() == DEBRIS;
+        let swept = self.in_goal();
+        let score = swept as f32 / DEBRIS as f32;
+        self.solved |= swept == DEBRIS;
         Ok(StepResult::task(self.observe(), score, self.solved))
     }
 }
@@ -485,8 +485,8 @@ fn cap(v: Vector, most: f32) -> Vector {
     if n > most { v * (most / n) } else { v }
 }
 
-/// An angle in (−π, π].
-fn wrap(a: f32) -> f32 {
+/// An angle in (−π, π] (exact for angles already in it).
+pub fn wrap_angle(a: f32) -> f32 {
     let t = std::f32::consts::TAU;
     let r = a - t * libm::floorf((a + std::f32::consts::PI) / t);
     if r <= -std::f32::consts::PI { r + t } else { r }

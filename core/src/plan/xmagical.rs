@@ -4,7 +4,7 @@
 //!
 //! High-level state: `[agent x, y, debris0 x, y, debris1 x, y, debris2 x, y]`.
 
-use super::{MAX_PLAN_POINTS, PlanError, StateLayout, validate_points};
+use super::{PlanError, StateLayout, validate_points};
 use crate::env::xmagical::{ARENA_HALF, D_MAX, DEBRIS, DEBRIS_HALF};
 
 /// Agent displacement per dream step.
@@ -51,6 +51,7 @@ struct Dream {
 }
 
 impl Dream {
+    /// Records the state; a dream, or a sketch's walk, longer than [`MAX_DREAM_STEPS`] fails.
     fn record(&mut self) -> Result<(), PlanError> {
         self.states.push(state(self.agent, &self.debris));
         if self.states.len() > MAX_DREAM_STEPS {
@@ -130,9 +131,6 @@ pub fn from_sketch(
             }
         }
         d.record()?;
-        if d.states.len() > MAX_PLAN_POINTS {
-            return Err(PlanError::TooLong { len: d.states.len() });
-        }
     }
     Ok(d.states)
 }

@@ -362,11 +362,7 @@ mod tests {
 
     #[test]
     fn golden_digest_of_the_oracle_episode() {
-        use crate::rollout::{EpisodeOptions, run_episode};
-        use crate::traj_env::{TrajConfig, TrajectoryEnv};
-        let mut env = TrajectoryEnv::new(crate::task::make("drawer-train").unwrap(), TrajConfig::default());
-        let mut c = crate::controller::oracle(env.task());
-        let r = run_episode(&mut env, c.as_mut(), 7, &EpisodeOptions::default()).unwrap();
+        let r = crate::rollout::oracle_episode("drawer-train", 7);
         assert!(r.success);
         assert_eq!(r.digest, GOLDEN_ORACLE, "{r:?}");
     }

@@ -643,11 +643,7 @@ mod tests {
 
     #[test]
     fn golden_digest_of_the_silo_oracle_episode() {
-        use crate::rollout::{EpisodeOptions, run_episode};
-        use crate::traj_env::{TrajConfig, TrajectoryEnv};
-        let mut env = TrajectoryEnv::new(make("silo-obstacle-push").unwrap(), TrajConfig::default());
-        let mut c = crate::controller::oracle(env.task());
-        let r = run_episode(&mut env, c.as_mut(), 7, &EpisodeOptions::default()).unwrap();
+        let r = crate::rollout::oracle_episode("silo-obstacle-push", 7);
         assert!(r.success, "{r:?}");
         assert_eq!(r.digest, GOLDEN_SILO_ORACLE, "{r:?}");
     }

@@ -906,11 +906,7 @@ mod tests {
 
     #[test]
     fn golden_digest_of_the_silo_pick_place_oracle() {
-        use crate::rollout::{EpisodeOptions, run_episode};
-        use crate::traj_env::{TrajConfig, TrajectoryEnv};
-        let mut env = TrajectoryEnv::new(task::make("silo-pick-place").unwrap(), TrajConfig::default());
-        let mut c = crate::controller::oracle(env.task());
-        let r = run_episode(&mut env, c.as_mut(), 7, &EpisodeOptions::default()).unwrap();
+        let r = crate::rollout::oracle_episode("silo-pick-place", 7);
         assert!(r.success, "{r:?}");
         assert_eq!(r.digest, GOLDEN_SILO_ORACLE, "{r:?}");
     }

@@ -152,9 +152,6 @@ impl TaskEnv for XMagicalTask {
 
 #[cfg(test)]
 mod tests {
-    use crate::rollout::{EpisodeOptions, run_episode};
-    use crate::traj_env::{TrajConfig, TrajectoryEnv};
-
     /// Each embodiment's oracle episode on seed 7 (short, medium, long stick, gripper): a change
     /// means the physics, the plan or the oracle changed.
     const GOLDEN: [&str; 4] = [
@@ -167,14 +164,7 @@ mod tests {
     #[test]
     fn golden_digests_of_the_oracle_episodes() {
         let ids = ["xmagical-shortstick", "xmagical-mediumstick", "xmagical-longstick", "xmagical-gripper"];
-        let got: Vec<String> = ids
-            .iter()
-            .map(|id| {
-                let mut env = TrajectoryEnv::new(crate::task::make(id).unwrap(), TrajConfig::default());
-                let mut c = crate::controller::oracle(env.task());
-                run_episode(&mut env, c.as_mut(), 7, &EpisodeOptions::default()).unwrap().digest
-            })
-            .collect();
+        let got: Vec<String> = ids.iter().map(|id| crate::rollout::oracle_episode(id, 7).digest).collect();
         assert_eq!(got, GOLDEN);
     }
 
