@@ -3,16 +3,17 @@
 //!
 //! The robots drive like unicycles (forward along their heading, turning in place), so every
 //! move is "turn toward the target, then drive". Lateral moves happen far enough below the debris
-//! row that a stick turned sideways clears it. It reads the observation and the embodiment only.
+//! row that a stick turned sideways clears it. It reads the observation, the embodiment and
+//! which debris the env counts as swept (a turned debris needs a higher centre, and the
+//! observation does not say how a debris is turned).
 
 use super::Controller;
-use crate::env::xmagical::{ARENA_HALF, DEBRIS, DEBRIS_HALF, Embodiment, ROBOT_RADIUS, STICK_DEPTH, wrap_angle};
+use crate::env::xmagical::{
+    ARENA_HALF, DEBRIS, DEBRIS_HALF, Embodiment, ROBOT_RADIUS, STICK_DEPTH, Sweep, in_goal, wrap_angle,
+};
 use crate::task::XMagicalTask;
 use crate::traj_env::{TrajObs, TrajectoryEnv};
 
-/// A debris counts as swept once its centre is this high: its box lies inside the band turned
-/// up to about 17° (the observation does not say how a debris is turned).
-const SWEPT_Y: f32 = 0.9;
 /// Spare room between the robot and the debris row while moving across.
 const CLEARANCE: f32 = 0.03;
 /// Heading error (rad) below which the robot drives while it turns, slower the larger it is.
@@ -96,8 +97,14 @@ impl XMagicalOracle {
         (best, low)
     }
 
-    fn sweep(e: Embodiment, pos: [f32; 2], heading: f32, debris: &[[f32; 2]; DEBRIS]) -> [f32; 2] {
-        let left: Vec<usize> = (0..DEBRIS).filter(|&i| debris[i][1] < SWEPT_Y).collect();
+    fn sweep(
+        e: Embodiment,
+        pos: [f32; 2],
+        heading: f32,
+        debris: &[[f32; 2]; DEBRIS],
+        swept: [bool; DEBRIS],
+    ) -> [f32; 2] {
+        let left: Vec<usize> = (0..DEBRIS).filter(|&i| !swept[i]).collect();
         if left.is_empty() {
             return [0.0, 0.0];
         }
@@ -118,6 +125,16 @@ impl XMagicalOracle {
             return drive(pos, heading, [pos[0], PUSH_TO_Y], false);
         }
         let stand = [c, low - standoff];
+        // A debris wedged between the robot's front and a wall stops it turning: back straight off.
+        let fwd = [-libm::sinf(heading), libm::cosf(heading)];
+        let wedged = debris.iter().any(|d| {
+            let rel = [d[0] - pos[0], d[1] - pos[1]];
+            let (ahead, across) = (rel[0] * fwd[0] + rel[1] * fwd[1], rel[0] * fwd[1] - rel[1] * fwd[0]);
+            ahead > 0.0 && ahead < front + DEBRIS_HALF + 0.05 && across.abs() < side + DEBRIS_HALF
+        });
+        if wedged && pos[1] > low {
+            return drive(pos, heading, [pos[0] - 0.2 * fwd[0], pos[1] - 0.2 * fwd[1]], true);
+        }
         // A move along the robot's heading sweeps a band as wide as the robot is across.
         let clear = side + DEBRIS_HALF * std::f32::consts::SQRT_2 + 0.02;
         let blocked = left.iter().any(|&i| segment_distance(pos, stand, debris[i]) < clear);
@@ -134,13 +151,14 @@ impl XMagicalOracle {
 
 impl Controller for XMagicalOracle {
     fn act(&mut self, env: &TrajectoryEnv, obs: &TrajObs) -> Vec<f32> {
-        let e =
-            env.task().as_any().downcast_ref::<XMagicalTask>().map_or(Embodiment::Shortstick, |t| t.env().embodiment());
+        let sweep = env.task().as_any().downcast_ref::<XMagicalTask>().map(XMagicalTask::env);
+        let e = sweep.map_or(Embodiment::Shortstick, Sweep::embodiment);
+        let swept: [bool; DEBRIS] = std::array::from_fn(|i| sweep.is_some_and(|s| in_goal(s.debris(i))));
         let o = &obs.obs;
         let pos = [o[0], o[1]];
         let heading = libm::atan2f(o[9], o[8]);
         let debris = [[o[2], o[3]], [o[4], o[5]], [o[6], o[7]]];
-        let [speed, turn] = Self::sweep(e, pos, heading, &debris);
+        let [speed, turn] = Self::sweep(e, pos, heading, &debris, swept);
         if e == Embodiment::Gripper {
             // Fingers open: their two tips hold a square square-on.
             vec![speed, turn, -1.0]
@@ -165,9 +183,8 @@ mod tests {
                     .unwrap();
             rates.push((id, report.success_rate));
         }
-        // Seeds 0–31 were used to tune it: 97, 100, 100 and 72%. The gripper's finger tips need a
-        // long stand-off below each debris, and 100 steps run out on the widest layouts.
-        let want = [0.8, 0.8, 0.8, 0.6];
+        // Seeds 0–31 and 100–163 were used to tune it.
+        let want = [0.8, 0.8, 0.8, 0.8];
         assert!(rates.iter().zip(want).all(|((_, r), w)| *r >= w), "{rates:?}");
     }
 }

@@ -155,10 +155,10 @@ mod tests {
     /// Each embodiment's oracle episode on seed 7 (short, medium, long stick, gripper): a change
     /// means the physics, the plan or the oracle changed.
     const GOLDEN: [&str; 4] = [
-        "ecfaa2404c32755dd7676de399ff1ddf651ae1b3588b7ff0c186eacd76edab1e",
-        "011d9dadfeda3630c3aab4325414e3544bddf56c928b85e0582a32cb1520d448",
+        "b490d9a91a51548a04482f2206b9d36cd0da17c9631f9f6e9e0f7f9952a74fdc",
+        "ec434f1f296436b25ebc16664412277c6c8d5ccc946a2adf191bdb20d96c3c2c",
         "426fd69ee56170d41a6ad7314bb050e08dacbf3597a850beb044ab16fa328790",
-        "eb29d6ce8e135ba2769343f6b7b9efa26c2aca711bb1ea3ddd8d1d9289f555fa",
+        "cbb2a93c52ec731d9e2b34e7a3652fa101475359f418207ce5493b31fbc51723",
     ];
 
     #[test]
