@@ -67,6 +67,12 @@ pub struct PpoConfig {
     /// reference's discounted reward-to-go with the bootstrap at each episode's cut.
     #[serde(default)]
     pub value_target: ValueTarget,
+    /// Minibatches of whole plans (ours, not the reference's, which slices one permutation of all
+    /// samples): a permutation of the epoch's plans, each plan's samples side by side, sliced as
+    /// usual. Each sample still lands in a minibatch equally often, but a minibatch holds a few
+    /// plans instead of nearly every one, so far fewer prefixes are computed.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub plan_minibatches: bool,
 }
 
 /// The critic's regression target.
@@ -102,6 +108,7 @@ impl Default for PpoConfig {
             accumulate_grads: false,
             start_log_std: None,
             value_target: ValueTarget::Gae,
+            plan_minibatches: false,
         }
     }
 }

@@ -58,6 +58,24 @@ pub fn surrogate_loss(logp: Tensor<1>, logp_old: Tensor<1>, adv: Tensor<1>, clip
     (ratio.clone() * adv.clone()).min_pair(ratio.clamp(1.0 - clip, 1.0 + clip) * adv).mean().neg()
 }
 
+/// Each plan's sample indices, in sample order.
+fn samples_by_plan(plan_id: &[usize], plans: usize) -> Vec<Vec<usize>> {
+    let mut groups = vec![Vec::new(); plans];
+    for (s, &u) in plan_id.iter().enumerate() {
+        groups[u].push(s);
+    }
+    groups.retain(|g| !g.is_empty());
+    groups
+}
+
+/// `order` becomes the samples of a random permutation of `groups`, each group's side by side.
+fn plan_order(groups: &[Vec<usize>], order: &mut Vec<usize>, rng: &mut crate::Rng) {
+    let mut g: Vec<usize> = (0..groups.len()).collect();
+    g.shuffle(rng);
+    order.clear();
+    order.extend(g.iter().flat_map(|&i| groups[i].iter().copied()));
+}
+
 /// The critic's loss: the mean squared error to its targets (no value clipping, as the reference).
 pub fn value_loss(values: Tensor<1>, targets: Tensor<1>) -> Tensor<1> {
     (values - targets).powi_scalar(2).mean()
@@ -89,8 +107,17 @@ impl Trainer {
         let explained_variance = math::explained_variance(&values, &ret) as f64;
         math::normalize(&mut adv);
         let mut rng = crate::rng(self.cfg.seed ^ 0x5eed ^ (self.epoch as u64).wrapping_mul(0x2545_f491_4f6c_dd1d));
-        let mut order: Vec<usize> = (0..total).collect();
-        order.shuffle(&mut rng);
+        let by_plan = p.plan_minibatches.then(|| samples_by_plan(&buf.plan_id, plans.len()));
+        let mut order: Vec<usize> = Vec::with_capacity(total);
+        let permute = |order: &mut Vec<usize>, rng: &mut crate::Rng| match &by_plan {
+            Some(groups) => plan_order(groups, order, rng),
+            None => {
+                order.clear();
+                order.extend(0..total);
+                order.shuffle(rng);
+            }
+        };
+        permute(&mut order, &mut rng);
         let mut cursor = 0;
         let per_pass = total.div_ceil(p.minibatch);
         let mut sums = LossSums::default();
@@ -114,7 +141,7 @@ impl Trainer {
             for _ in 0..per_pass {
                 // Consecutive slices of one permutation; re-permute when a slice would overrun.
                 if cursor + p.minibatch > total {
-                    order.shuffle(&mut rng);
+                    permute(&mut order, &mut rng);
                     cursor = 0;
                 }
                 let idx = &order[cursor..cursor + p.minibatch];
@@ -206,5 +233,26 @@ impl Trainer {
             explained_variance,
             bc_mse: sums.bc / c,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{plan_order, samples_by_plan};
+
+    #[test]
+    fn plan_minibatches_keep_each_plan_together_and_every_sample_once() {
+        // Sample s = t·n + env: 3 envs, the middle one re-planned at t = 2 (plan 3).
+        let plan_id = [0, 1, 2, 0, 1, 2, 0, 3, 2, 0, 3, 2];
+        let groups = samples_by_plan(&plan_id, 5);
+        assert_eq!(groups, vec![vec![0, 3, 6, 9], vec![1, 4], vec![2, 5, 8, 11], vec![7, 10]]);
+        let mut order = Vec::new();
+        plan_order(&groups, &mut order, &mut crate::rng(7));
+        let mut sorted = order.clone();
+        sorted.sort_unstable();
+        assert_eq!(sorted, (0..plan_id.len()).collect::<Vec<_>>());
+        // Each plan's samples form one run of the order: the plan changes once per group.
+        let changes = order.windows(2).filter(|w| plan_id[w[0]] != plan_id[w[1]]).count();
+        assert_eq!(changes, groups.len() - 1, "{order:?}");
     }
 }
