@@ -67,12 +67,13 @@ pub struct PpoConfig {
     /// reference's discounted reward-to-go with the bootstrap at each episode's cut.
     #[serde(default)]
     pub value_target: ValueTarget,
-    /// Minibatches of whole plans (ours, not the reference's, which slices one permutation of all
-    /// samples): a permutation of the epoch's plans, each plan's samples side by side, sliced as
-    /// usual. Each sample still lands in a minibatch equally often, but a minibatch holds a few
-    /// plans instead of nearly every one, so far fewer prefixes are computed.
-    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
-    pub plan_minibatches: bool,
+    /// Splits the epoch's plans into this many random blocks, and each pass into the blocks'
+    /// shuffled samples one block after another (ours; 0 or 1 is the reference's one permutation
+    /// of all samples). Every sample still lands in a minibatch equally often, but a minibatch
+    /// holds only its block's plans, so fewer prefixes are computed. Whole plans per minibatch
+    /// (as many blocks as plans) stopped X-Magical long-stick PPO from learning (DESIGN.md).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub plan_blocks: usize,
 }
 
 /// The critic's regression target.
@@ -85,6 +86,10 @@ pub enum ValueTarget {
     /// `r_t + γ·r_{t+1} + …` to the episode's end, plus `γ^T·V(final obs)` where it was cut: the
     /// reference's `discount_cumsum(r ++ [last_val], γ)` (spec/reference.md §5).
     RewardToGo,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 impl Default for PpoConfig {
@@ -108,7 +113,7 @@ impl Default for PpoConfig {
             accumulate_grads: false,
             start_log_std: None,
             value_target: ValueTarget::Gae,
-            plan_minibatches: false,
+            plan_blocks: 0,
         }
     }
 }

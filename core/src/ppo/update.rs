@@ -68,12 +68,17 @@ fn samples_by_plan(plan_id: &[usize], plans: usize) -> Vec<Vec<usize>> {
     groups
 }
 
-/// `order` becomes the samples of a random permutation of `groups`, each group's side by side.
-fn plan_order(groups: &[Vec<usize>], order: &mut Vec<usize>, rng: &mut crate::Rng) {
+/// `order` becomes every sample once: the plans (`groups`) dealt at random into `blocks` blocks,
+/// each block's samples shuffled, one block after another.
+fn block_order(groups: &[Vec<usize>], blocks: usize, order: &mut Vec<usize>, rng: &mut crate::Rng) {
     let mut g: Vec<usize> = (0..groups.len()).collect();
     g.shuffle(rng);
     order.clear();
-    order.extend(g.iter().flat_map(|&i| groups[i].iter().copied()));
+    for block in g.chunks(groups.len().div_ceil(blocks.max(1)).max(1)) {
+        let start = order.len();
+        order.extend(block.iter().flat_map(|&i| groups[i].iter().copied()));
+        order[start..].shuffle(rng);
+    }
 }
 
 /// The critic's loss: the mean squared error to its targets (no value clipping, as the reference).
@@ -107,10 +112,10 @@ impl Trainer {
         let explained_variance = math::explained_variance(&values, &ret) as f64;
         math::normalize(&mut adv);
         let mut rng = crate::rng(self.cfg.seed ^ 0x5eed ^ (self.epoch as u64).wrapping_mul(0x2545_f491_4f6c_dd1d));
-        let by_plan = p.plan_minibatches.then(|| samples_by_plan(&buf.plan_id, plans.len()));
+        let by_plan = (p.plan_blocks > 1).then(|| samples_by_plan(&buf.plan_id, plans.len()));
         let mut order: Vec<usize> = Vec::with_capacity(total);
         let permute = |order: &mut Vec<usize>, rng: &mut crate::Rng| match &by_plan {
-            Some(groups) => plan_order(groups, order, rng),
+            Some(groups) => block_order(groups, p.plan_blocks, order, rng),
             None => {
                 order.clear();
                 order.extend(0..total);
@@ -238,21 +243,32 @@ impl Trainer {
 
 #[cfg(test)]
 mod tests {
-    use super::{plan_order, samples_by_plan};
+    use super::{block_order, samples_by_plan};
 
     #[test]
-    fn plan_minibatches_keep_each_plan_together_and_every_sample_once() {
+    fn plan_blocks_take_every_sample_once_and_each_plan_whole() {
         // Sample s = t·n + env: 3 envs, the middle one re-planned at t = 2 (plan 3).
         let plan_id = [0, 1, 2, 0, 1, 2, 0, 3, 2, 0, 3, 2];
         let groups = samples_by_plan(&plan_id, 5);
         assert_eq!(groups, vec![vec![0, 3, 6, 9], vec![1, 4], vec![2, 5, 8, 11], vec![7, 10]]);
-        let mut order = Vec::new();
-        plan_order(&groups, &mut order, &mut crate::rng(7));
-        let mut sorted = order.clone();
-        sorted.sort_unstable();
-        assert_eq!(sorted, (0..plan_id.len()).collect::<Vec<_>>());
-        // Each plan's samples form one run of the order: the plan changes once per group.
-        let changes = order.windows(2).filter(|w| plan_id[w[0]] != plan_id[w[1]]).count();
-        assert_eq!(changes, groups.len() - 1, "{order:?}");
+        for blocks in [2, 4] {
+            let mut order = Vec::new();
+            block_order(&groups, blocks, &mut order, &mut crate::rng(7));
+            let mut sorted = order.clone();
+            sorted.sort_unstable();
+            assert_eq!(sorted, (0..plan_id.len()).collect::<Vec<_>>());
+            // A plan's samples all lie in one block: after a plan's last sample it never recurs.
+            let spans: Vec<(usize, usize)> = (0..4)
+                .map(|u| {
+                    let at: Vec<usize> = (0..order.len()).filter(|&i| plan_id[order[i]] == u).collect();
+                    (at[0], *at.last().unwrap())
+                })
+                .collect();
+            let per_block = 4 / blocks;
+            for (u, &(first, last)) in spans.iter().enumerate() {
+                let inside = (first..=last).map(|i| plan_id[order[i]]).collect::<std::collections::BTreeSet<_>>();
+                assert!(inside.len() <= per_block, "blocks {blocks}: plan {u} spans {inside:?} in {order:?}");
+            }
+        }
     }
 }
