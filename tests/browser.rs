@@ -12,7 +12,7 @@ use tr2_core::task;
 use tr2_core::traj_env::{TrajConfig, TrajectoryEnv};
 use tr2_tests::chromium::{browser_setup, root, run_script};
 
-const POLICY: &str = "box-pusher-gpt2-warm/best_return.safetensors";
+const POLICY: &str = "box-pusher-gpt2-sketch/best_validation.safetensors";
 const COUCH_POLICY: &str = "couch-gpt2-ft/best_validation.safetensors";
 const STACK_POLICY: &str = "stack-gpt2-lift-home-plinth-247/latest.safetensors";
 const DRAWER_POLICY: &str = "drawer-gpt2-warm/latest.safetensors";

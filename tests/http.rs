@@ -95,7 +95,7 @@ fn tasks_plans_and_the_ui_are_served() {
         assert!(first["label"].as_str().is_some_and(|l| !l.is_empty()), "{first}");
         assert!(!first["results"].as_array().unwrap().is_empty(), "{first}");
     }
-    assert_eq!(first_policy("box-pusher").unwrap()["name"], "box-pusher-gpt2-warm/best_return.safetensors");
+    assert_eq!(first_policy("box-pusher").unwrap()["name"], "box-pusher-gpt2-sketch/best_validation.safetensors");
 }
 
 #[test]
