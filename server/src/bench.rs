@@ -244,8 +244,8 @@ pub fn model_figures(device: &Device) -> BTreeMap<String, f64> {
 
 /// The training benchmark: rollout env-steps/s of the Box Pusher GPT2 config, update samples/s
 /// with and without the shared prefix (minibatch 1,024 over 100 plans), and the wall-clock of one
-/// real 20,000-step epoch (rollout plus 60 minibatch updates), and the same epoch with `gelu_new`
-/// and with the plans in 4 blocks, all measured in this run.
+/// real 20,000-step epoch (rollout plus 60 minibatch updates), the same epoch with `gelu_new`, and
+/// an X-Magical long-stick epoch with and without the plans in 4 blocks, all measured in this run.
 pub fn train_figures(device: &Device) -> Result<BTreeMap<String, f64>> {
     let path = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/box-pusher-gpt2.toml"));
     let cfg = crate::train::load_config(path, &[], None)?;
@@ -270,14 +270,21 @@ pub fn train_figures(device: &Device) -> Result<BTreeMap<String, f64>> {
     m.insert("epoch_s_gelu_new".into(), tanh_epoch.wall_s);
     m.insert("epoch_update_s_gelu_new".into(), tanh_epoch.update_s);
     m.insert("gelu_new_speedup".into(), epoch.wall_s / tanh_epoch.wall_s);
-    // The same epoch with the plans dealt into 4 blocks (`ppo.plan_blocks`).
-    let mut grouped_cfg = cfg;
-    grouped_cfg.ppo.plan_blocks = 4;
-    let mut grouped = tr2_core::ppo::Trainer::new(grouped_cfg, device).map_err(anyhow::Error::msg)?;
-    let grouped_epoch = grouped.run_epoch().map_err(anyhow::Error::msg)?;
-    m.insert("epoch_s_plan_blocks_4".into(), grouped_epoch.wall_s);
-    m.insert("epoch_update_s_plan_blocks_4".into(), grouped_epoch.update_s);
-    m.insert("plan_blocks_4_speedup".into(), epoch.wall_s / grouped_epoch.wall_s);
+    // X-Magical's long stick, whose 50-step episodes give an epoch ~400 plans: one epoch with
+    // the reference's sampler and one with the plans dealt into 4 blocks (`ppo.plan_blocks`).
+    let path = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/xmagical-longstick-gpt2.toml"));
+    let xm = crate::train::load_config(path, &[], None)?;
+    let mut blocks = xm.clone();
+    blocks.ppo.plan_blocks = 4;
+    let plain = tr2_core::ppo::Trainer::new(xm, device).map_err(anyhow::Error::msg)?.run_epoch();
+    let plain = plain.map_err(anyhow::Error::msg)?;
+    let grouped = tr2_core::ppo::Trainer::new(blocks, device).map_err(anyhow::Error::msg)?.run_epoch();
+    let grouped = grouped.map_err(anyhow::Error::msg)?;
+    m.insert("xmagical_epoch_s".into(), plain.wall_s);
+    m.insert("xmagical_epoch_update_s".into(), plain.update_s);
+    m.insert("xmagical_epoch_s_plan_blocks_4".into(), grouped.wall_s);
+    m.insert("xmagical_epoch_update_s_plan_blocks_4".into(), grouped.update_s);
+    m.insert("plan_blocks_4_speedup".into(), plain.wall_s / grouped.wall_s);
     Ok(m)
 }
 

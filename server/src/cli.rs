@@ -258,7 +258,7 @@ enum BenchKind {
         #[arg(long, default_value_t = 1.0)]
         seconds: f64,
     },
-    /// Rollout and update throughput of Box Pusher GPT2 training, and the projected epoch time.
+    /// Rollout and update throughput of Box Pusher GPT2 training, its epoch time, and an X-Magical epoch with and without plan blocks.
     Train {
         /// Print one JSON object.
         #[arg(long)]
