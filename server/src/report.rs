@@ -236,8 +236,12 @@ fn table(reg: &Registry) -> String {
                 .filter(|m| m.task == task)
                 .filter_map(|m| {
                     let r = m.results.iter().find(|r| r.task == task && !r.pool)?;
+                    // The paper's figures are over training seeds: ours too, where recorded.
+                    let seeds = m.over_seeds(task, false).map_or(String::new(), |(n, mean, se)| {
+                        format!("{n} training seeds: **{:.1} ± {:.1}**; this seed ", 100.0 * mean, 100.0 * se)
+                    });
                     Some(format!(
-                        "{} (`{}`, {}; {} episodes from seed {})",
+                        "{seeds}{} (`{}`, {}; {} episodes from seed {})",
                         cell(Some(r)),
                         m.path,
                         trained_by(m),
