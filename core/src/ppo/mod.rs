@@ -425,6 +425,28 @@ mod tests {
         assert!(plain > 1.5 * lr, "four plain steps moved no weight further than {plain}");
     }
 
+    /// With the plans dealt into blocks an epoch still runs every pass and moves the weights; the
+    /// same seed with the reference's sampler moves them differently (another minibatch order).
+    #[test]
+    fn plan_blocks_change_the_minibatches_not_the_update() {
+        let device = Device::flex();
+        let ppo = PpoConfig { n_envs: 4, steps_per_epoch: 800, minibatch: 200, passes: 2, ..Default::default() };
+        let cfg = box_pusher_run(5, ppo);
+        let after = |plan_blocks: usize| -> (Vec<f32>, Vec<f32>) {
+            let cfg = TrainConfig { ppo: PpoConfig { plan_blocks, ..cfg.ppo.clone() }, ..cfg.clone() };
+            let mut trainer = Trainer::new(cfg, &device).unwrap();
+            let before = parameters(&trainer.net);
+            let stats = trainer.run_epoch().unwrap();
+            assert!(stats.update_s > 0.0 && stats.approx_kl.is_finite());
+            (before, parameters(&trainer.net))
+        };
+        let ((b0, plain), (b1, blocked)) = (after(0), after(2));
+        assert_eq!(b0, b1, "same seed, same initial weights");
+        assert_ne!(plain, b0, "the reference's sampler moved nothing");
+        assert_ne!(blocked, b1, "the blocked sampler moved nothing");
+        assert_ne!(plain, blocked, "the blocks changed no minibatch");
+    }
+
     #[test]
     fn a_run_can_start_from_another_runs_checkpoint() {
         let device = Device::flex();
