@@ -7,7 +7,7 @@ use tr2_core::burn::tensor::Device;
 use tr2_core::controller::{Controller, PolicyController};
 use tr2_core::model::checkpoint::Checkpoint;
 use tr2_core::player::Player;
-use tr2_core::rollout::{EpisodeDigest, EpisodeOptions, EpisodeReport, evaluate, run_episode};
+use tr2_core::rollout::{EpisodeDigest, EpisodeOptions, EpisodeReport, evaluate};
 use tr2_core::task;
 use tr2_core::traj_env::{TrajConfig, TrajectoryEnv};
 use tr2_tests::chromium::{browser_setup, root, run_script};
@@ -108,9 +108,7 @@ fn block_stacking_works_in_headless_chromium() {
 /// The scripted oracle's episode of `task_id` from `seed`, natively, without re-planning (as the
 /// browser scripts play it).
 fn native_oracle_episode(task_id: &str, seed: u64) -> EpisodeReport {
-    let mut env = TrajectoryEnv::new(task::make(task_id).unwrap(), TrajConfig::default());
-    let mut oracle = tr2_core::controller::oracle(env.task());
-    run_episode(&mut env, oracle.as_mut(), seed, &EpisodeOptions::default()).unwrap()
+    tr2_core::rollout::oracle_episode(task_id, &TrajConfig::default(), seed).unwrap()
 }
 
 #[test]

@@ -398,13 +398,12 @@ pub fn evaluate_policy(
     evaluate(task_id, &TrajConfig::for_policy(model), episodes, seed, opts, &make)
 }
 
-/// The scripted oracle's episode of task `id` from `seed`, without re-planning: what the golden
-/// digest tests pin down.
-#[cfg(test)]
-pub(crate) fn oracle_episode(id: &str, seed: u64) -> EpisodeReport {
-    let mut env = TrajectoryEnv::new(task::make(id).expect("a registered task"), TrajConfig::default());
+/// The scripted oracle's episode of task `task_id` from `seed`, without re-planning: what the
+/// golden digests pin down and the browser tests compare against.
+pub fn oracle_episode(task_id: &str, traj: &TrajConfig, seed: u64) -> Result<EpisodeReport, RolloutError> {
+    let mut env = TrajectoryEnv::new(task::make(task_id)?, traj.clone());
     let mut oracle = crate::controller::oracle(env.task());
-    run_episode(&mut env, oracle.as_mut(), seed, &EpisodeOptions::default()).expect("the oracle's episode runs")
+    run_episode(&mut env, oracle.as_mut(), seed, &EpisodeOptions::default())
 }
 
 #[cfg(test)]

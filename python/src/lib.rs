@@ -9,7 +9,7 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use tr2_core::burn::tensor::Device;
-use tr2_core::controller::{Controller, PolicyController};
+use tr2_core::controller::PolicyController;
 use tr2_core::env::Intervention;
 use tr2_core::model::checkpoint::Checkpoint;
 use tr2_core::player::{AutoReplan, Player as CorePlayer};
@@ -409,12 +409,8 @@ fn task_ids() -> Vec<&'static str> {
 /// Runs the task's scripted oracle for one episode from `seed` and returns (success, steps).
 #[pyfunction]
 fn oracle_episode(task: &str, seed: u64) -> PyResult<(bool, usize)> {
-    let mut env = TrajectoryEnv::new(
-        tr2_core::task::make(task).map_err(value_err)?,
-        TrajConfig { early_success: true, ..TrajConfig::default() },
-    );
-    let mut oracle: Box<dyn Controller> = tr2_core::controller::oracle(env.task());
-    let r = tr2_core::rollout::run_episode(&mut env, oracle.as_mut(), seed, &Default::default()).map_err(value_err)?;
+    let traj = TrajConfig { early_success: true, ..TrajConfig::default() };
+    let r = tr2_core::rollout::oracle_episode(task, &traj, seed).map_err(value_err)?;
     Ok((r.success, r.steps))
 }
 

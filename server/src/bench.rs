@@ -249,6 +249,11 @@ pub fn model_figures(device: &Device) -> BTreeMap<String, f64> {
 pub fn train_figures(device: &Device) -> Result<BTreeMap<String, f64>> {
     let path = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/box-pusher-gpt2.toml"));
     let cfg = crate::train::load_config(path, &[], None)?;
+    // One real epoch of a fresh run of `cfg`.
+    let one_epoch = |cfg: tr2_core::ppo::TrainConfig| -> Result<tr2_core::ppo::EpochMetrics> {
+        let mut trainer = tr2_core::ppo::Trainer::new(cfg, device).map_err(anyhow::Error::msg)?;
+        trainer.run_epoch().map_err(anyhow::Error::msg)
+    };
     let mut trainer = tr2_core::ppo::Trainer::new(cfg.clone(), device).map_err(anyhow::Error::msg)?;
     let rollout = trainer.rollout_steps_per_second().map_err(anyhow::Error::msg)?;
     let epoch = trainer.run_epoch().map_err(anyhow::Error::msg)?;
@@ -265,8 +270,7 @@ pub fn train_figures(device: &Device) -> Result<BTreeMap<String, f64>> {
     // The same epoch with the reference's `gelu_new` in place of the exact GELU.
     let mut tanh_cfg = cfg.clone();
     tanh_cfg.model.activation = tr2_core::model::Activation::GeluNew;
-    let mut tanh = tr2_core::ppo::Trainer::new(tanh_cfg, device).map_err(anyhow::Error::msg)?;
-    let tanh_epoch = tanh.run_epoch().map_err(anyhow::Error::msg)?;
+    let tanh_epoch = one_epoch(tanh_cfg)?;
     m.insert("epoch_s_gelu_new".into(), tanh_epoch.wall_s);
     m.insert("epoch_update_s_gelu_new".into(), tanh_epoch.update_s);
     m.insert("gelu_new_speedup".into(), epoch.wall_s / tanh_epoch.wall_s);
@@ -276,10 +280,7 @@ pub fn train_figures(device: &Device) -> Result<BTreeMap<String, f64>> {
     let xm = crate::train::load_config(path, &[], None)?;
     let mut blocks = xm.clone();
     blocks.ppo.plan_blocks = 4;
-    let plain = tr2_core::ppo::Trainer::new(xm, device).map_err(anyhow::Error::msg)?.run_epoch();
-    let plain = plain.map_err(anyhow::Error::msg)?;
-    let grouped = tr2_core::ppo::Trainer::new(blocks, device).map_err(anyhow::Error::msg)?.run_epoch();
-    let grouped = grouped.map_err(anyhow::Error::msg)?;
+    let (plain, grouped) = (one_epoch(xm)?, one_epoch(blocks)?);
     m.insert("xmagical_epoch_s".into(), plain.wall_s);
     m.insert("xmagical_epoch_update_s".into(), plain.update_s);
     m.insert("xmagical_epoch_s_plan_blocks_4".into(), grouped.wall_s);

@@ -180,6 +180,13 @@ fn cell(r: Option<&Measured>) -> String {
     r.map_or("—".into(), |r| format!("{:.1} ± {:.1}", 100.0 * r.success_rate, 100.0 * r.stderr))
 }
 
+/// How many training seeds measured `m` on `task` (unseen layouts) and their mean ± s.e., where
+/// more than one did.
+fn over_seeds(m: &Model, task: &str) -> Option<(usize, String)> {
+    let (n, mean, se) = m.over_seeds(task, false)?;
+    Some((n, format!("{:.1} ± {:.1}", 100.0 * mean, 100.0 * se)))
+}
+
 /// `docs/results.md`: per family, the paper's four columns, then one column per registered model.
 fn table(reg: &Registry) -> String {
     let mut md = String::from(
@@ -207,8 +214,8 @@ fn table(reg: &Registry) -> String {
                 if let Some(p) = pool {
                     c += &format!(" (pool {})", cell(Some(p)));
                 }
-                if let Some((n, mean, se)) = m.over_seeds(task, false) {
-                    c += &format!("; {n} training seeds: {:.1} ± {:.1}", 100.0 * mean, 100.0 * se);
+                if let Some((n, s)) = over_seeds(m, task) {
+                    c += &format!("; {n} training seeds: {s}");
                 }
                 let _ = write!(md, " {c} |");
             }
@@ -237,9 +244,8 @@ fn table(reg: &Registry) -> String {
                 .filter_map(|m| {
                     let r = m.results.iter().find(|r| r.task == task && !r.pool)?;
                     // The paper's figures are over training seeds: ours too, where recorded.
-                    let seeds = m.over_seeds(task, false).map_or(String::new(), |(n, mean, se)| {
-                        format!("{n} training seeds: **{:.1} ± {:.1}**; this seed ", 100.0 * mean, 100.0 * se)
-                    });
+                    let seeds = over_seeds(m, task)
+                        .map_or(String::new(), |(n, s)| format!("{n} training seeds: **{s}**; this seed "));
                     Some(format!(
                         "{seeds}{} (`{}`, {}; {} episodes from seed {})",
                         cell(Some(r)),

@@ -362,7 +362,7 @@ mod tests {
 
     #[test]
     fn golden_digest_of_the_oracle_episode() {
-        let r = crate::rollout::oracle_episode("drawer-train", 7);
+        let r = crate::rollout::oracle_episode("drawer-train", &Default::default(), 7).unwrap();
         assert!(r.success);
         assert_eq!(r.digest, GOLDEN_ORACLE, "{r:?}");
     }

@@ -643,7 +643,7 @@ mod tests {
 
     #[test]
     fn golden_digest_of_the_silo_oracle_episode() {
-        let r = crate::rollout::oracle_episode("silo-obstacle-push", 7);
+        let r = crate::rollout::oracle_episode("silo-obstacle-push", &Default::default(), 7).unwrap();
         assert!(r.success, "{r:?}");
         assert_eq!(r.digest, GOLDEN_SILO_ORACLE, "{r:?}");
     }

@@ -906,7 +906,7 @@ mod tests {
 
     #[test]
     fn golden_digest_of_the_silo_pick_place_oracle() {
-        let r = crate::rollout::oracle_episode("silo-pick-place", 7);
+        let r = crate::rollout::oracle_episode("silo-pick-place", &Default::default(), 7).unwrap();
         assert!(r.success, "{r:?}");
         assert_eq!(r.digest, GOLDEN_SILO_ORACLE, "{r:?}");
     }

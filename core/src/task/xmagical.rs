@@ -164,7 +164,8 @@ mod tests {
     #[test]
     fn golden_digests_of_the_oracle_episodes() {
         let ids = ["xmagical-shortstick", "xmagical-mediumstick", "xmagical-longstick", "xmagical-gripper"];
-        let got: Vec<String> = ids.iter().map(|id| crate::rollout::oracle_episode(id, 7).digest).collect();
+        let got: Vec<String> =
+            ids.iter().map(|id| crate::rollout::oracle_episode(id, &Default::default(), 7).unwrap().digest).collect();
         assert_eq!(got, GOLDEN);
     }
 
