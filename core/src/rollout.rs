@@ -87,7 +87,8 @@ fn splitmix64(x: u64) -> u64 {
 /// How one episode is run.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct EpisodeOptions {
-    /// Stop at the first success (evaluation) instead of running the full length (training).
+    /// Stop at the first success (evaluation) instead of running the full length (training);
+    /// when false the env does not terminate at success either, whatever the [`TrajConfig`] says.
     pub stop_on_success: bool,
     /// Re-plan from the current state when the plan's last state is matched without success,
     /// or after `replan_after` steps on one plan.
@@ -364,6 +365,7 @@ pub fn evaluate_tasks(
     opts: &EpisodeOptions,
     make_controller: &(dyn Fn(&TrajectoryEnv) -> Box<dyn Controller> + Sync),
 ) -> Result<(EvalReport, Vec<EpisodeReport>), RolloutError> {
+    let traj = TrajConfig { early_success: traj.early_success && opts.stop_on_success, ..traj.clone() };
     let run = |i: u64| -> Result<EpisodeReport, RolloutError> {
         let mut env = TrajectoryEnv::new(make_task()?, traj.clone());
         let mut controller = make_controller(&env);
@@ -432,6 +434,21 @@ mod tests {
             evaluate("box-pusher", &TrajConfig::default(), 32, 0, &opts, &|env| crate::controller::oracle(env.task()))
                 .unwrap();
         assert!(r.success_rate >= 0.8, "oracle success {}", r.success_rate);
+    }
+
+    #[test]
+    fn evaluation_without_stop_on_success_runs_to_the_time_limit() {
+        let early = TrajConfig { early_success: true, ..Default::default() };
+        let oracle = |env: &TrajectoryEnv| crate::controller::oracle(env.task());
+        let (stop, eps) = evaluate("box-pusher", &early, 4, 0, &EpisodeOptions::default(), &oracle).unwrap();
+        assert_eq!(stop.successes, 4);
+        assert!(eps.iter().all(|e| e.steps < 200), "stops at success: {:?}", eps.iter().map(|e| e.steps));
+        let opts = EpisodeOptions { stop_on_success: false, ..Default::default() };
+        let (full, eps) = evaluate("box-pusher", &early, 4, 0, &opts, &oracle).unwrap();
+        assert!(eps.iter().all(|e| e.steps == 200), "{:?}", eps.iter().map(|e| e.steps).collect::<Vec<_>>());
+        // Success is sticky, and the steps past it add the end bonus to the return.
+        assert_eq!(full.successes, 4);
+        assert!(full.return_mean > stop.return_mean, "{} vs {}", full.return_mean, stop.return_mean);
     }
 
     #[test]

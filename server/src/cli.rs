@@ -212,6 +212,11 @@ struct EpisodeArgs {
     /// shapes people draw: `line`, `bend`, or `arc` (held out: no shipped config trains on it).
     #[arg(long, default_value_t = PlanFamily::Heuristic)]
     plans: PlanFamily,
+    /// Run every episode to its time limit, as training does, instead of stopping at the first
+    /// success: the mean return is then the counterpart of a training run's (success is the
+    /// sticky success of the last step).
+    #[arg(long)]
+    full_episodes: bool,
 }
 
 impl EpisodeArgs {
@@ -231,7 +236,7 @@ impl EpisodeArgs {
     /// The options with re-planning and the knocks set explicitly (the intervention table).
     fn options_with(&self, replan: bool, interventions: usize, knock_to: KnockTo) -> EpisodeOptions {
         EpisodeOptions {
-            stop_on_success: true,
+            stop_on_success: !self.full_episodes,
             replan,
             replan_after: self.replan_after,
             max_plans: if replan { self.max_plans.max(1) } else { 1 },
@@ -615,7 +620,7 @@ fn eval(
     if json {
         writeln!(out, "{}", serde_json::to_string(&report)?)?;
     } else {
-        writeln!(out, "{}", summary(&format!("{kind:?}"), &report))?;
+        writeln!(out, "{}", summary(&format!("{kind:?}"), &report, args.full_episodes))?;
     }
     Ok(())
 }
@@ -709,7 +714,7 @@ fn eval_checkpoints(
             v["checkpoint"] = json!(file.display().to_string());
             writeln!(out, "{}", serde_json::to_string(&v)?)?;
         } else {
-            writeln!(out, "{}", summary(&format!("policy {}", file.display()), r))?;
+            writeln!(out, "{}", summary(&format!("policy {}", file.display()), r, args.full_episodes))?;
         }
         return Ok(());
     }
@@ -754,7 +759,8 @@ fn print_figures(figures: &std::collections::BTreeMap<String, f64>, json: bool, 
 }
 
 /// The one-line human summary of an evaluation.
-fn summary(who: &str, r: &rollout::EvalReport) -> String {
+/// One eval's line; `full` episodes all run to the time limit, so their length says nothing.
+fn summary(who: &str, r: &rollout::EvalReport, full: bool) -> String {
     let mut line = format!(
         "{}: {who} success {:.1}% ± {:.1}% ({}/{} episodes, seeds {}..{}), mean return {:.1}",
         r.task,
@@ -766,7 +772,9 @@ fn summary(who: &str, r: &rollout::EvalReport) -> String {
         r.seed.wrapping_add(r.episodes as u64),
         r.return_mean
     );
-    if r.successes > 0 {
+    if full {
+        line += " over full-length episodes";
+    } else if r.successes > 0 {
         line += &format!("; solved in {:.0} steps on average", r.success_steps_mean);
     }
     if r.successes < r.episodes {
