@@ -102,11 +102,18 @@ impl Player {
     }
 
     /// Starts `task_id` from `seed` driven by `ck`'s policy, recording its attention, with the
-    /// frame layout the policy expects; a checkpoint made for another layout is refused.
+    /// frame layout and the physics' dynamics the policy was trained on; a checkpoint made for
+    /// another layout is refused.
     pub fn with_policy(task_id: &str, seed: u64, ck: Checkpoint, device: &Device) -> Result<Self, RolloutError> {
         ck.check_task(task::make(task_id)?.as_ref())?;
         let m = ck.header.model.clone();
+        let dynamics: crate::env::Dynamics = ck.header.dynamics.parse().map_err(RolloutError::Unsupported)?;
         let mut player = Self::new(task_id, seed, TrajConfig::for_policy(&m))?;
+        if !dynamics.is_rapier() {
+            // The world is built at reset, so the episode starts again on the policy's dynamics.
+            player.env.task_mut().set_dynamics(dynamics)?;
+            player.restart()?;
+        }
         player.set_controller(Box::new(PolicyController::new(ck.net, m, device).with_attention()));
         Ok(player)
     }
@@ -275,6 +282,38 @@ mod tests {
             let report = run_episode(&mut env, oracle.as_mut(), seed, &EpisodeOptions::default()).unwrap();
             assert_eq!(p.digest(), report.digest);
             assert_eq!(p.actions().len(), report.steps);
+        }
+    }
+
+    #[test]
+    fn a_policy_plays_on_the_dynamics_it_was_trained_on() {
+        use crate::controller::PolicyController;
+        use crate::env::Dynamics;
+        use crate::model::checkpoint::{CheckpointHeader, FORMAT_VERSION};
+        use crate::model::{ActorCritic, Arch, ModelConfig};
+        let device = Device::default();
+        let cfg = ModelConfig::box_pusher(Arch::Gc);
+        let t = task::make("box-pusher").unwrap();
+        let ck = |dynamics: Dynamics| Checkpoint {
+            header: CheckpointHeader {
+                format_version: FORMAT_VERSION,
+                model: cfg.clone(),
+                task: "box-pusher".into(),
+                obs_names: t.spec().observation_names.iter().map(|s| s.to_string()).collect(),
+                plan_layout: t.info().layout.names.iter().map(|s| s.to_string()).collect(),
+                dynamics: dynamics.name().into(),
+                extra: serde_json::json!({}),
+            },
+            net: ActorCritic::new(&cfg, 3, &device),
+        };
+        for dynamics in Dynamics::ALL {
+            let mut p = Player::with_policy("box-pusher", 4, ck(dynamics), &device).unwrap();
+            p.step(200).unwrap();
+            let mut env = TrajectoryEnv::new(task::make("box-pusher").unwrap(), TrajConfig::for_policy(&cfg));
+            let mut policy = PolicyController::new(ck(dynamics).net, cfg.clone(), &device);
+            let opts = EpisodeOptions { dynamics: Some(dynamics), ..Default::default() };
+            let report = run_episode(&mut env, &mut policy, 4, &opts).unwrap();
+            assert_eq!(p.digest(), report.digest, "{dynamics}");
         }
     }
 
