@@ -225,7 +225,7 @@ fn the_workbench_works_in_headless_chromium() {
 fn native_player_episode(task_id: &str, policy: &str, seed: u64) -> (bool, usize, String) {
     let device = Device::flex();
     let ck = Checkpoint::load(&root().join("static/models").join(policy), &device).unwrap();
-    let mut player = Player::with_policy(task_id, seed, ck, &device).unwrap();
+    let mut player = Player::with_policy(task_id, seed, ck, &device, true).unwrap();
     let frames = player.step(10_000).unwrap();
     let last = frames.last().expect("at least one step");
     (last.success, last.step, player.digest())

@@ -101,10 +101,16 @@ impl Player {
         })
     }
 
-    /// Starts `task_id` from `seed` driven by `ck`'s policy, recording its attention, with the
-    /// frame layout and the physics' dynamics the policy was trained on; a checkpoint made for
-    /// another layout is refused.
-    pub fn with_policy(task_id: &str, seed: u64, ck: Checkpoint, device: &Device) -> Result<Self, RolloutError> {
+    /// Starts `task_id` from `seed` driven by `ck`'s policy (recording its attention if asked),
+    /// with the frame layout and the physics' dynamics the policy was trained on; a checkpoint
+    /// made for another layout is refused.
+    pub fn with_policy(
+        task_id: &str,
+        seed: u64,
+        ck: Checkpoint,
+        device: &Device,
+        attention: bool,
+    ) -> Result<Self, RolloutError> {
         ck.check_task(task::make(task_id)?.as_ref())?;
         let m = ck.header.model.clone();
         let dynamics: crate::env::Dynamics = ck.header.dynamics.parse().map_err(RolloutError::Unsupported)?;
@@ -114,7 +120,8 @@ impl Player {
             player.env.task_mut().set_dynamics(dynamics)?;
             player.restart()?;
         }
-        player.set_controller(Box::new(PolicyController::new(ck.net, m, device).with_attention()));
+        let policy = PolicyController::new(ck.net, m, device);
+        player.set_controller(Box::new(if attention { policy.with_attention() } else { policy }));
         Ok(player)
     }
 
@@ -307,7 +314,7 @@ mod tests {
             net: ActorCritic::new(&cfg, 3, &device),
         };
         for dynamics in Dynamics::ALL {
-            let mut p = Player::with_policy("box-pusher", 4, ck(dynamics), &device).unwrap();
+            let mut p = Player::with_policy("box-pusher", 4, ck(dynamics), &device, false).unwrap();
             p.step(200).unwrap();
             let mut env = TrajectoryEnv::new(task::make("box-pusher").unwrap(), TrajConfig::for_policy(&cfg));
             let mut policy = PolicyController::new(ck(dynamics).net, cfg.clone(), &device);

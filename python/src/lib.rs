@@ -345,7 +345,7 @@ impl Player {
             None => CorePlayer::new(task, seed, TrajConfig::default()).map_err(value_err)?,
             Some(path) => {
                 let ck = Checkpoint::load(std::path::Path::new(path), &device).map_err(value_err)?;
-                CorePlayer::with_policy(task, seed, ck, &device).map_err(value_err)?
+                CorePlayer::with_policy(task, seed, ck, &device, true).map_err(value_err)?
             }
         };
         if auto_replan {

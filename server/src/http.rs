@@ -16,7 +16,6 @@ use serde::Deserialize;
 use serde_json::{Value, json};
 use tower_http::services::ServeDir;
 use tower_http::timeout::TimeoutLayer;
-use tr2_core::controller::PolicyController;
 use tr2_core::model::checkpoint::{Checkpoint, CheckpointError, read_bytes, read_header_file};
 use tr2_core::plan::MAX_PLAN_POINTS;
 use tr2_core::player::Player;
@@ -175,25 +174,17 @@ async fn rollout(
     // Physics and inference are CPU work: keep them off the async workers.
     tokio::task::spawn_blocking(move || -> ApiResult<Value> {
         let unprocessable = |e: &dyn std::fmt::Display| ApiError(StatusCode::UNPROCESSABLE_ENTITY, e.to_string());
-        let mut traj = TrajConfig::default();
-        let policy = match &checkpoint {
+        let player = match &checkpoint {
             Some(path) => {
                 let ck = Checkpoint::load(path, &crate::device()).map_err(|e| unprocessable(&e))?;
-                let t = task::make(&req.task)?;
-                ck.check_task(t.as_ref()).map_err(|e| unprocessable(&e))?;
-                traj = TrajConfig::for_policy(&ck.header.model);
-                Some(ck)
+                Player::with_policy(&req.task, req.seed, ck, &crate::device(), false)
             }
-            None => None,
+            None => Player::new(&req.task, req.seed, TrajConfig::default()),
         };
-        let mut player = Player::new(&req.task, req.seed, traj).map_err(|e| match e {
+        let mut player = player.map_err(|e| match e {
             RolloutError::Task(e) => e.into(),
             e => unprocessable(&e),
         })?;
-        if let Some(ck) = policy {
-            let m = ck.header.model.clone();
-            player.set_controller(Box::new(PolicyController::new(ck.net, m, &crate::device())));
-        }
         let first = match &req.sketch {
             Some(points) => {
                 let sketch: Vec<[f32; 2]> = points.iter().map(|[x, y]| [*x as f32, *y as f32]).collect();

@@ -121,14 +121,20 @@ fn checkpoint_epoch(path: &Path) -> Option<u64> {
 /// Before a resume: finishes a save that `progress.json` committed, or drops one it did not, and
 /// refuses weights that are not the committed epoch's.
 fn recover(dir: &Path, epoch: usize) -> Result<()> {
+    // A save writes the weights' next file before the optimiser's, and `promote` renames them in
+    // that order: a next weights file says by its epoch whether the save was committed, and a next
+    // optimiser state alone is the committed epoch's, cut between the two renames.
     let next = next_path(dir, RESUME_STATE[0]);
-    if next.exists() {
-        if checkpoint_epoch(&next) == Some(epoch as u64) {
-            promote(dir)?;
-        } else {
-            for name in RESUME_STATE {
-                let _ = std::fs::remove_file(next_path(dir, name));
-            }
+    let committed = if next.exists() {
+        checkpoint_epoch(&next) == Some(epoch as u64)
+    } else {
+        next_path(dir, RESUME_STATE[1]).exists()
+    };
+    if committed {
+        promote(dir)?;
+    } else {
+        for name in RESUME_STATE {
+            let _ = std::fs::remove_file(next_path(dir, name));
         }
     }
     let latest = dir.join(RESUME_STATE[0]);
@@ -442,6 +448,8 @@ mod tests {
                 write_atomic(&next_path(&dir, "optimizer.bin"), b"new").unwrap();
             }
         };
+        let promote_first =
+            |dir: &Path| std::fs::rename(next_path(dir, "latest.safetensors"), dir.join("latest.safetensors")).unwrap();
         // Killed before progress.json committed epoch 4: epoch 3 stands, the new files go.
         state(3, Some(4));
         recover(&dir, 3).unwrap();
@@ -453,6 +461,13 @@ mod tests {
         recover(&dir, 4).unwrap();
         assert_eq!(checkpoint_epoch(&dir.join("latest.safetensors")), Some(4));
         assert_eq!(std::fs::read(dir.join("optimizer.bin")).unwrap(), b"new");
+        // Killed between the two renames: the optimiser state follows the weights.
+        state(3, Some(4));
+        promote_first(&dir);
+        recover(&dir, 4).unwrap();
+        assert_eq!(checkpoint_epoch(&dir.join("latest.safetensors")), Some(4));
+        assert_eq!(std::fs::read(dir.join("optimizer.bin")).unwrap(), b"new");
+        assert!(!next_path(&dir, "optimizer.bin").exists());
         // Weights ahead of the commit, as the old save order could leave them, are refused.
         state(5, None);
         assert!(format!("{:#}", recover(&dir, 4).unwrap_err()).contains("progress.json commits epoch 4"));

@@ -68,7 +68,7 @@ impl Player {
     pub fn load_checkpoint(&mut self, bytes: &[u8]) -> Result<(), JsError> {
         let device = Device::flex();
         let ck = Checkpoint::from_bytes(bytes, &device).map_err(js_err)?;
-        self.inner = CorePlayer::with_policy(&self.task, self.seed, ck, &device).map_err(js_err)?;
+        self.inner = CorePlayer::with_policy(&self.task, self.seed, ck, &device, true).map_err(js_err)?;
         self.inner.set_auto_replan(self.auto.clone());
         Ok(())
     }
