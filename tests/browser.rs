@@ -17,6 +17,8 @@ const COUCH_POLICY: &str = "couch-gpt2-ft/best_validation.safetensors";
 const STACK_POLICY: &str = "stack-gpt2-lift-home-plinth-247/latest.safetensors";
 const DRAWER_POLICY: &str = "drawer-gpt2-warm/latest.safetensors";
 const XMAGICAL_POLICY: &str = "xmagical-longstick-gpt2/best_validation.safetensors";
+/// Trained on the reference's PhysX step, which the browser must run too.
+const SILO_PUSH_POLICY: &str = "silo-obstacle-push-gpt2-physx/best_validation.safetensors";
 
 /// How far a browser action may be from the native one: burn-flex's native (AVX/FMA, rayon) and
 /// wasm simd128 kernels sum in different orders, so the last bits of an action may differ.
@@ -239,6 +241,7 @@ fn native_replay(task_id: &str, policy: &str, seed: u64, actions: &[Vec<f32>]) -
     let m = ck.header.model.clone();
     let traj = TrajConfig { early_success: true, ..TrajConfig::for_policy(&m) };
     let mut env = TrajectoryEnv::new(task::make(task_id).unwrap(), traj);
+    env.task_mut().set_dynamics(ck.header.dynamics.parse().unwrap()).unwrap();
     let mut obs = env.reset(seed).unwrap();
     let mut policy = PolicyController::new(ck.net, m, &device);
     let mut digest = EpisodeDigest::new(&obs.obs);
@@ -268,6 +271,7 @@ fn shipped_policies_act_in_the_browser_as_natively() {
         ("stack-train", STACK_POLICY, 3),
         ("drawer-train", DRAWER_POLICY, 3),
         ("xmagical-longstick", XMAGICAL_POLICY, 3),
+        ("silo-obstacle-push", SILO_PUSH_POLICY, 3),
     ];
     let json: Vec<_> = cases.iter().map(|(t, p, s)| serde_json::json!({"task": t, "policy": p, "seed": s})).collect();
     let result = run_script("policy.mjs", &chromium, &e2e, pkg, &[("CASES", serde_json::json!(json).to_string())]);
