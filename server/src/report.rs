@@ -341,8 +341,8 @@ mod tests {
                 assert!(row.matches(" ± ").count() >= 5, "{row}");
             }
             if fam == "box-pusher" {
-                // GC from scratch ships seed 1332 (57.8%) and records seed 2586 (18.8%).
-                assert!(md.contains("2 training seeds: 38.3 ± 19.5"), "{md}");
+                // GC from scratch ships seed 1332 (57.8%) and records seeds 2586 (18.8%) and 5844 (12.5%).
+                assert!(md.contains("3 training seeds: 29.7 ± 14.2"), "{md}");
             }
             let svg = std::fs::read_to_string(out.join("img").join(format!("{fam}-success.svg"))).unwrap();
             assert!(svg.contains("<polyline"), "{fam}: no curve drawn");
