@@ -241,7 +241,7 @@ fn native_replay(task_id: &str, policy: &str, seed: u64, actions: &[Vec<f32>]) -
     let m = ck.header.model.clone();
     let traj = TrajConfig { early_success: true, ..TrajConfig::for_policy(&m) };
     let mut env = TrajectoryEnv::new(task::make(task_id).unwrap(), traj);
-    env.task_mut().set_dynamics(ck.header.dynamics.parse().unwrap()).unwrap();
+    env.task_mut().set_dynamics(ck.header.dynamics).unwrap();
     let mut obs = env.reset(seed).unwrap();
     let mut policy = PolicyController::new(ck.net, m, &device);
     let mut digest = EpisodeDigest::new(&obs.obs);
@@ -265,17 +265,22 @@ fn native_replay(task_id: &str, policy: &str, seed: u64, actions: &[Vec<f32>]) -
 fn shipped_policies_act_in_the_browser_as_natively() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let Some((chromium, e2e, pkg)) = browser_setup() else { return };
+    // (task, policy, seed, whether the native closed loop keeps the browser's outcome). SILO's
+    // free-turning box on the PhysX step amplifies the last bits: on seed 3 the two closed loops
+    // part ways (the browser's solves in 38 steps, the native one not in 50), so that case stands
+    // on the replay alone.
     let cases = [
-        ("box-pusher", POLICY, 3u64),
-        ("couch-short-3", COUCH_POLICY, 3),
-        ("stack-train", STACK_POLICY, 3),
-        ("drawer-train", DRAWER_POLICY, 3),
-        ("xmagical-longstick", XMAGICAL_POLICY, 3),
-        ("silo-obstacle-push", SILO_PUSH_POLICY, 3),
+        ("box-pusher", POLICY, 3u64, true),
+        ("couch-short-3", COUCH_POLICY, 3, true),
+        ("stack-train", STACK_POLICY, 3, true),
+        ("drawer-train", DRAWER_POLICY, 3, true),
+        ("xmagical-longstick", XMAGICAL_POLICY, 3, true),
+        ("silo-obstacle-push", SILO_PUSH_POLICY, 3, false),
     ];
-    let json: Vec<_> = cases.iter().map(|(t, p, s)| serde_json::json!({"task": t, "policy": p, "seed": s})).collect();
+    let json: Vec<_> =
+        cases.iter().map(|(t, p, s, _)| serde_json::json!({"task": t, "policy": p, "seed": s})).collect();
     let result = run_script("policy.mjs", &chromium, &e2e, pkg, &[("CASES", serde_json::json!(json).to_string())]);
-    for (task_id, policy, seed) in cases {
+    for (task_id, policy, seed, closed_loop_holds) in cases {
         let b = result.as_array().unwrap().iter().find(|r| r["task"] == task_id).expect("a browser episode per case");
         let actions: Vec<Vec<f32>> = serde_json::from_value(b["actions"].clone()).unwrap();
         let steps = b["steps"].as_u64().unwrap() as usize;
@@ -293,10 +298,7 @@ fn shipped_policies_act_in_the_browser_as_natively() {
              largest action difference {worst:.2e}, closed-loop digests {}",
             if native_digest == digest { "equal" } else { "differ" }
         );
-        // SILO's free-turning box on the PhysX step amplifies them: on seed 3 the two closed loops
-        // part ways (the browser's solves in 38 steps, the native one not in 50), so that case
-        // stands on the replay above alone.
-        if task_id != "silo-obstacle-push" {
+        if closed_loop_holds {
             assert_eq!(native_success, success, "{task_id} seed {seed}: the native closed loop's outcome");
         }
     }

@@ -113,11 +113,10 @@ impl Player {
     ) -> Result<Self, RolloutError> {
         ck.check_task(task::make(task_id)?.as_ref())?;
         let m = ck.header.model.clone();
-        let dynamics: crate::env::Dynamics = ck.header.dynamics.parse().map_err(RolloutError::Unsupported)?;
         let mut player = Self::new(task_id, seed, TrajConfig::for_policy(&m))?;
-        if !dynamics.is_rapier() {
+        if !ck.header.dynamics.is_rapier() {
             // The world is built at reset, so the episode starts again on the policy's dynamics.
-            player.env.task_mut().set_dynamics(dynamics)?;
+            player.env.task_mut().set_dynamics(ck.header.dynamics)?;
             player.restart()?;
         }
         let policy = PolicyController::new(ck.net, m, device);
@@ -308,7 +307,7 @@ mod tests {
                 task: "box-pusher".into(),
                 obs_names: t.spec().observation_names.iter().map(|s| s.to_string()).collect(),
                 plan_layout: t.info().layout.names.iter().map(|s| s.to_string()).collect(),
-                dynamics: dynamics.name().into(),
+                dynamics,
                 extra: serde_json::json!({}),
             },
             net: ActorCritic::new(&cfg, 3, &device),

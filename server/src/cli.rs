@@ -225,12 +225,10 @@ impl EpisodeArgs {
     }
 
     /// The options for a checkpoint: its own dynamics unless `--dynamics` says otherwise.
-    fn options_for(&self, ck: &Checkpoint) -> Result<EpisodeOptions> {
+    fn options_for(&self, ck: &Checkpoint) -> EpisodeOptions {
         let mut opts = self.options();
-        if opts.dynamics.is_none() {
-            opts.dynamics = Some(ck.header.dynamics.parse().map_err(anyhow::Error::msg)?);
-        }
-        Ok(opts)
+        opts.dynamics.get_or_insert(ck.header.dynamics);
+        opts
     }
 
     /// The options with re-planning and the knocks set explicitly (the intervention table).
@@ -572,7 +570,7 @@ fn rollout_one(
     let (mut env, mut controller, who, opts) = match checkpoint {
         Some(path) => {
             let ck = load_policy(path, task_id)?;
-            let opts = args.options_for(&ck)?;
+            let opts = args.options_for(&ck);
             let m = ck.header.model.clone();
             let env = TrajectoryEnv::new(task::make(task_id)?, TrajConfig::for_policy(&m));
             let policy: Box<dyn Controller> = Box::new(PolicyController::new(ck.net, m, &crate::device()));
@@ -668,8 +666,8 @@ fn intervention_table(
                     continue;
                 }
                 let mut opts = args.options_with(replan, k, to);
-                if let (None, Some(ck)) = (opts.dynamics, &policy) {
-                    opts.dynamics = Some(ck.header.dynamics.parse().map_err(anyhow::Error::msg)?);
+                if let Some(ck) = &policy {
+                    opts.dynamics.get_or_insert(ck.header.dynamics);
                 }
                 row.push(rollout::evaluate(task_id, &traj, episodes, seed, &opts, &make)?.0);
             }
@@ -703,7 +701,7 @@ fn eval_checkpoints(
     let mut reports = Vec::new();
     for file in checkpoint_files(path)? {
         let ck = load_policy(&file, task_id)?;
-        let opts = args.options_for(&ck)?;
+        let opts = args.options_for(&ck);
         let (report, _) = rollout::evaluate_policy(task_id, &ck.net, &ck.header.model, episodes, seed, &opts, &device)?;
         reports.push((file, report));
     }
@@ -758,8 +756,8 @@ fn print_figures(figures: &std::collections::BTreeMap<String, f64>, json: bool, 
     Ok(())
 }
 
-/// The one-line human summary of an evaluation.
-/// One eval's line; `full` episodes all run to the time limit, so their length says nothing.
+/// The one-line human summary of an evaluation; `full` episodes all run to the time limit, so
+/// their length says nothing.
 fn summary(who: &str, r: &rollout::EvalReport, full: bool) -> String {
     let mut line = format!(
         "{}: {who} success {:.1}% ± {:.1}% ({}/{} episodes, seeds {}..{}), mean return {:.1}",

@@ -559,8 +559,7 @@ fn read_job(dir: &Path) -> Option<JobInfo> {
 
 /// One deterministic episode of the epoch's policy on a fixed seed, for the live view.
 fn live_rollout(id: &str, epoch: usize, ck: &Checkpoint) -> Option<JobEvent> {
-    let policy = Checkpoint { header: ck.header.clone(), net: ck.net.clone() };
-    let mut player = Player::with_policy(&ck.header.task, 0, policy, &crate::device(), false).ok()?;
+    let mut player = Player::with_policy(&ck.header.task, 0, ck.clone(), &crate::device(), false).ok()?;
     let first = player.frame();
     let scene = player.scene();
     let mut states = vec![player.env().task().high_level_state()];

@@ -7,7 +7,6 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use plotters::prelude::*;
-use tr2_core::env::Dynamics;
 use tr2_core::model::checkpoint::Checkpoint;
 use tr2_core::ppo::EpochMetrics;
 use tr2_core::rollout::{self, EpisodeOptions, PoolSpec};
@@ -131,7 +130,7 @@ fn measure(
     let device = crate::device();
     let file = models_dir.join(&m.path);
     let ck = Checkpoint::load(&file, &device).with_context(|| format!("loading {}", file.display()))?;
-    let dynamics: Dynamics = ck.header.dynamics.parse().map_err(anyhow::Error::msg)?;
+    let dynamics = ck.header.dynamics;
     let pool = train_pool(&file);
     let mut out = Vec::new();
     let mut runs: Vec<(&str, Option<PoolSpec>)> = report_tasks(m).into_iter().map(|t| (t, None)).collect();

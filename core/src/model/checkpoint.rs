@@ -12,6 +12,7 @@ use burn::tensor::{Device, Tensor};
 use serde::{Deserialize, Serialize};
 
 use super::{ActorCritic, ModelConfig};
+use crate::env::Dynamics;
 
 /// The checkpoint format this build writes and reads.
 pub const FORMAT_VERSION: u32 = 1;
@@ -32,20 +33,16 @@ pub struct CheckpointHeader {
     pub obs_names: Vec<String>,
     /// Names of the high-level state dimensions of its plans.
     pub plan_layout: Vec<String>,
-    /// The name of the physics' dynamics the policy was trained on (`env::Dynamics`); a header
-    /// without the field means `rapier`, what every policy before the physics audit used.
-    #[serde(default = "rapier")]
-    pub dynamics: String,
+    /// The physics' dynamics the policy was trained on (by name in the JSON); a header without
+    /// the field means `rapier`, what every policy before the physics audit used.
+    #[serde(default)]
+    pub dynamics: Dynamics,
     /// Free-form facts about the run (epoch, env steps, seed, …).
     pub extra: serde_json::Value,
 }
 
-fn rapier() -> String {
-    "rapier".into()
-}
-
 /// A policy with its header.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct Checkpoint {
     /// The header.
     pub header: CheckpointHeader,

@@ -336,7 +336,7 @@ fn header(cfg: &ModelConfig) -> CheckpointHeader {
         task: "box-pusher".into(),
         obs_names: vec!["agent_x".into(), "agent_y".into(), "box_x".into(), "box_y".into()],
         plan_layout: vec!["agent_x".into(), "agent_y".into(), "box_x".into(), "box_y".into()],
-        dynamics: "rapier".into(),
+        dynamics: Default::default(),
         extra: serde_json::json!({"epoch": 3}),
     }
 }

@@ -147,7 +147,7 @@ impl Trainer {
                 task: self.cfg.task.clone(),
                 obs_names: t.spec().observation_names.iter().map(|s| s.to_string()).collect(),
                 plan_layout: t.info().layout.names.iter().map(|s| s.to_string()).collect(),
-                dynamics: self.cfg.env.dynamics.name().into(),
+                dynamics: self.cfg.env.dynamics,
                 extra,
             },
             net: self.net.valid(),
