@@ -10,7 +10,7 @@ use crate::controller::{Attention, Controller, PolicyController};
 use crate::env::{Intervention, StepInfo};
 use crate::model::checkpoint::Checkpoint;
 use crate::rollout::{EpisodeDigest, RolloutError};
-use crate::task;
+use crate::task::{self, TaskEnv};
 use crate::traj_env::{TrajConfig, TrajObs, TrajectoryEnv};
 
 /// What a viewer draws after a step.
@@ -84,7 +84,11 @@ pub struct Player {
 impl Player {
     /// Starts `task_id` from `seed` with its heuristic plan; the task's oracle drives it.
     pub fn new(task_id: &str, seed: u64, traj: TrajConfig) -> Result<Self, RolloutError> {
-        let mut env = TrajectoryEnv::new(task::make(task_id)?, TrajConfig { early_success: true, ..traj });
+        Self::start(task::make(task_id)?, seed, traj)
+    }
+
+    fn start(task: Box<dyn TaskEnv>, seed: u64, traj: TrajConfig) -> Result<Self, RolloutError> {
+        let mut env = TrajectoryEnv::new(task, TrajConfig { early_success: true, ..traj });
         let obs = env.reset(seed)?;
         let controller = crate::controller::oracle(env.task());
         let digest = EpisodeDigest::new(&obs.obs);
@@ -111,14 +115,11 @@ impl Player {
         device: &Device,
         attention: bool,
     ) -> Result<Self, RolloutError> {
-        ck.check_task(task::make(task_id)?.as_ref())?;
+        let mut task = task::make(task_id)?;
+        ck.check_task(task.as_ref())?;
+        task.set_dynamics(ck.header.dynamics)?;
         let m = ck.header.model.clone();
-        let mut player = Self::new(task_id, seed, TrajConfig::for_policy(&m))?;
-        if !ck.header.dynamics.is_rapier() {
-            // The world is built at reset, so the episode starts again on the policy's dynamics.
-            player.env.task_mut().set_dynamics(ck.header.dynamics)?;
-            player.restart()?;
-        }
+        let mut player = Self::start(task, seed, TrajConfig::for_policy(&m))?;
         let policy = PolicyController::new(ck.net, m, device);
         player.set_controller(Box::new(if attention { policy.with_attention() } else { policy }));
         Ok(player)

@@ -523,6 +523,22 @@ mod tests {
     }
 
     #[test]
+    fn physx_dynamics_match_real_physx_within_15_percent() {
+        // The reference's scene stepped in SAPIEN 2.2.2 / PhysX 4.1
+        // (docs/experiments/physx-parity-sapien/sapien_default.json): cm per step at a = 1, 0.5,
+        // 0.2, and cm slid from 1, 3 and 4.5 m/s. Our emulation is 1–10% off (its floor
+        // friction is 1/0.7 of the engine's, RESULTS.md there).
+        for (a, sapien_cm) in [(1.0, 4.552), (0.5, 2.219), (0.2, 0.819)] {
+            let got = measured_displacement(Dynamics::Physx, a) * 100.0;
+            assert!(close(got, sapien_cm, 0.15), "a = {a}: {got} cm per step, PhysX {sapien_cm}");
+        }
+        for (v0, sapien_cm) in [(1.0, 1.608), (3.0, 5.944), (4.5, 9.319)] {
+            let got = measured_slide(Dynamics::Physx, v0) * 100.0;
+            assert!(close(got, sapien_cm, 0.15), "v0 = {v0}: slid {got} cm, PhysX {sapien_cm}");
+        }
+    }
+
+    #[test]
     fn rapier_dynamics_run_faster_and_slide_farther_than_the_reference() {
         let cfg = BoxPusherConfig::default();
         // Measured (DESIGN.md, physics parity): 7.9 cm per step at a = 1 against the reference's
