@@ -218,7 +218,7 @@ function scene() { return current()?.frame.scene; }
 // The square of the world a canvas shows: Box Pusher's whole table, or the maze's bounding box.
 function viewOf(s) {
   if (!s) return { cx: 0, cy: 0, half: 1 };
-  if (s.kind !== "couch") return { cx: 0, cy: 0, half: s.world_half };
+  if (s.kind !== "couch") return { cx: 0, cy: 0, half: s.view_half ?? s.world_half };
   let [x0, y0, x1, y1] = [Infinity, Infinity, -Infinity, -Infinity];
   for (const [a, b, c, d] of s.walls) { x0 = Math.min(x0, a); y0 = Math.min(y0, b); x1 = Math.max(x1, c); y1 = Math.max(y1, d); }
   return { cx: (x0 + x1) / 2, cy: (y0 + y1) / 2, half: Math.max(x1 - x0, y1 - y0) / 2 + 2 * s.unit };

@@ -241,7 +241,7 @@ fn native_replay(task_id: &str, policy: &str, seed: u64, actions: &[Vec<f32>]) -
     let m = ck.header.model.clone();
     let traj = TrajConfig { early_success: true, ..TrajConfig::for_policy(&m) };
     let mut env = TrajectoryEnv::new(task::make(task_id).unwrap(), traj);
-    env.task_mut().set_dynamics(ck.header.dynamics).unwrap();
+    env.task_mut().set_physics(ck.header.physics()).unwrap();
     let mut obs = env.reset(seed).unwrap();
     let mut policy = PolicyController::new(ck.net, m, &device);
     let mut digest = EpisodeDigest::new(&obs.obs);

@@ -117,7 +117,7 @@ impl Player {
     ) -> Result<Self, RolloutError> {
         let mut task = task::make(task_id)?;
         ck.check_task(task.as_ref())?;
-        task.set_dynamics(ck.header.dynamics)?;
+        task.set_physics(ck.header.physics())?;
         let m = ck.header.model.clone();
         let mut player = Self::start(task, seed, TrajConfig::for_policy(&m))?;
         let policy = PolicyController::new(ck.net, m, device);
@@ -293,35 +293,41 @@ mod tests {
     }
 
     #[test]
-    fn a_policy_plays_on_the_dynamics_it_was_trained_on() {
+    fn a_policy_plays_on_the_physics_it_was_trained_on() {
         use crate::controller::PolicyController;
-        use crate::env::Dynamics;
+        use crate::env::{Dynamics, Physics};
         use crate::model::checkpoint::{CheckpointHeader, FORMAT_VERSION};
         use crate::model::{ActorCritic, Arch, ModelConfig};
         let device = Device::default();
         let cfg = ModelConfig::box_pusher(Arch::Gc);
         let t = task::make("box-pusher").unwrap();
-        let ck = |dynamics: Dynamics| Checkpoint {
+        let ck = |physics: Physics| Checkpoint {
             header: CheckpointHeader {
                 format_version: FORMAT_VERSION,
                 model: cfg.clone(),
                 task: "box-pusher".into(),
                 obs_names: t.spec().observation_names.iter().map(|s| s.to_string()).collect(),
                 plan_layout: t.info().layout.names.iter().map(|s| s.to_string()).collect(),
-                dynamics,
+                dynamics: physics.dynamics,
+                world_half: physics.world_half,
                 extra: serde_json::json!({}),
             },
             net: ActorCritic::new(&cfg, 3, &device),
         };
-        for dynamics in Dynamics::ALL {
-            let mut p = Player::with_policy("box-pusher", 4, ck(dynamics), &device, false).unwrap();
+        let open = Physics { dynamics: Dynamics::Rapier, world_half: Some(10.0) };
+        let mut digests = Vec::new();
+        for physics in Dynamics::ALL.map(|dynamics| Physics { dynamics, world_half: None }).into_iter().chain([open]) {
+            let mut p = Player::with_policy("box-pusher", 4, ck(physics), &device, false).unwrap();
             p.step(200).unwrap();
             let mut env = TrajectoryEnv::new(task::make("box-pusher").unwrap(), TrajConfig::for_policy(&cfg));
-            let mut policy = PolicyController::new(ck(dynamics).net, cfg.clone(), &device);
-            let opts = EpisodeOptions { dynamics: Some(dynamics), ..Default::default() };
+            let mut policy = PolicyController::new(ck(physics).net, cfg.clone(), &device);
+            let opts = EpisodeOptions { physics: Some(physics), ..Default::default() };
             let report = run_episode(&mut env, &mut policy, 4, &opts).unwrap();
-            assert_eq!(p.digest(), report.digest, "{dynamics}");
+            assert_eq!(p.digest(), report.digest, "{physics}");
+            digests.push(report.digest);
         }
+        // An untrained policy drifts into a wall within 200 steps, so each physics plays its own episode.
+        assert!(digests[0] != digests[1] && digests[0] != digests[2], "{digests:?}");
     }
 
     #[test]

@@ -7,7 +7,7 @@ use sha2::{Digest, Sha256};
 use burn::tensor::Device;
 
 use crate::controller::{Controller, PolicyController};
-use crate::env::{Dynamics, EnvError};
+use crate::env::{EnvError, Physics};
 use crate::model::{ActorCritic, ModelConfig};
 use crate::plan::{PlanError, PlanFamily};
 use crate::task::{self, KnockTo, TaskEnv, TaskError};
@@ -110,8 +110,8 @@ pub struct EpisodeOptions {
     /// Run the episodes on a training pool of this many layouts (× the task's plan variants)
     /// instead of fresh layouts: episode seed `s` runs entry [`Pool::eval_entry`]`(s)`.
     pub pool: Option<PoolSpec>,
-    /// The physics' dynamics (Box Pusher); `None` keeps the task's.
-    pub dynamics: Option<Dynamics>,
+    /// The physics (Box Pusher's dynamics and walls); `None` keeps the task's.
+    pub physics: Option<Physics>,
     /// Which family the episode's plans come from (re-plans included); episode seed `s` draws
     /// the heuristic's variant as before, and seeds a generated shape with `s` itself.
     pub plans: PlanFamily,
@@ -130,7 +130,7 @@ impl Default for EpisodeOptions {
             interventions: 0,
             knock_to: KnockTo::Spawn,
             pool: None,
-            dynamics: None,
+            physics: None,
             plans: PlanFamily::Heuristic,
         }
     }
@@ -245,8 +245,8 @@ pub fn run_episode(
     plan_cfg.stride = opts.stride.unwrap_or(plan_cfg.stride);
     plan_cfg.epsilon = opts.epsilon.unwrap_or(plan_cfg.epsilon);
     env.set_plan_config(plan_cfg);
-    if let Some(d) = opts.dynamics {
-        env.task_mut().set_dynamics(d)?;
+    if let Some(p) = opts.physics {
+        env.task_mut().set_physics(p)?;
     }
     if !env.task_mut().set_interventions(opts.interventions, opts.knock_to) && opts.interventions > 0 {
         return Err(RolloutError::Unsupported(format!("{} has no scripted interventions", env.task().info().id)));
@@ -429,7 +429,8 @@ mod tests {
 
     #[test]
     fn the_oracle_solves_box_pusher_on_the_reference_dynamics() {
-        let opts = EpisodeOptions { dynamics: Some(Dynamics::Physx), ..Default::default() };
+        let physics = Physics { dynamics: crate::env::Dynamics::Physx, world_half: None };
+        let opts = EpisodeOptions { physics: Some(physics), ..Default::default() };
         let (r, _) =
             evaluate("box-pusher", &TrajConfig::default(), 32, 0, &opts, &|env| crate::controller::oracle(env.task()))
                 .unwrap();

@@ -9,7 +9,7 @@ use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand, ValueEnum};
 use serde_json::json;
 use tr2_core::controller::{Controller, PolicyController, RandomController};
-use tr2_core::env::Dynamics;
+use tr2_core::env::{Dynamics, Physics};
 use tr2_core::model::checkpoint::Checkpoint;
 use tr2_core::plan::PlanFamily;
 use tr2_core::rollout::{self, EpisodeOptions, PoolSpec};
@@ -208,6 +208,10 @@ struct EpisodeArgs {
     /// own (rapier for the oracle and unlabelled checkpoints).
     #[arg(long)]
     dynamics: Option<Dynamics>,
+    /// Box Pusher's world half-width in metres (its walls; the reference has none, and 10 puts
+    /// them out of reach); defaults to the checkpoint's own (1 for the oracle and unlabelled ones).
+    #[arg(long, value_name = "M")]
+    world_half: Option<f32>,
     /// Which plans the episodes follow: `heuristic` (the paper's), or a generated family of the
     /// shapes people draw: `line`, `bend`, or `arc` (held out: no shipped config trains on it).
     #[arg(long, default_value_t = PlanFamily::Heuristic)]
@@ -224,11 +228,15 @@ impl EpisodeArgs {
         self.options_with(self.replan, self.interventions, self.knock_to)
     }
 
-    /// The options for a checkpoint: its own dynamics unless `--dynamics` says otherwise.
+    /// The options for a checkpoint: its own physics unless `--dynamics` or `--world-half` say otherwise.
     fn options_for(&self, ck: &Checkpoint) -> EpisodeOptions {
-        let mut opts = self.options();
-        opts.dynamics.get_or_insert(ck.header.dynamics);
-        opts
+        EpisodeOptions { physics: Some(self.physics_for(Some(ck))), ..self.options() }
+    }
+
+    /// The physics the flags ask for, each falling back to the checkpoint's, then the task's.
+    fn physics_for(&self, ck: Option<&Checkpoint>) -> Physics {
+        let own = ck.map(|ck| ck.header.physics()).unwrap_or_default();
+        Physics { dynamics: self.dynamics.unwrap_or(own.dynamics), world_half: self.world_half.or(own.world_half) }
     }
 
     /// The options with re-planning and the knocks set explicitly (the intervention table).
@@ -244,7 +252,7 @@ impl EpisodeArgs {
             interventions,
             knock_to,
             pool: self.pool.map(|layouts| PoolSpec { layouts, variants: self.pool_variants }),
-            dynamics: self.dynamics,
+            physics: Some(self.physics_for(None)).filter(|p| !p.is_default()),
             plans: self.plans,
         }
     }
@@ -665,10 +673,10 @@ fn intervention_table(
                     row.push(same);
                     continue;
                 }
-                let mut opts = args.options_with(replan, k, to);
-                if let Some(ck) = &policy {
-                    opts.dynamics.get_or_insert(ck.header.dynamics);
-                }
+                let opts = EpisodeOptions {
+                    physics: Some(args.physics_for(policy.as_ref())),
+                    ..args.options_with(replan, k, to)
+                };
                 row.push(rollout::evaluate(task_id, &traj, episodes, seed, &opts, &make)?.0);
             }
         }

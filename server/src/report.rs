@@ -130,7 +130,7 @@ fn measure(
     let device = crate::device();
     let file = models_dir.join(&m.path);
     let ck = Checkpoint::load(&file, &device).with_context(|| format!("loading {}", file.display()))?;
-    let dynamics = ck.header.dynamics;
+    let physics = ck.header.physics();
     let pool = train_pool(&file);
     let mut out = Vec::new();
     let mut runs: Vec<(&str, Option<PoolSpec>)> = report_tasks(m).into_iter().map(|t| (t, None)).collect();
@@ -138,7 +138,7 @@ fn measure(
         runs.insert(1, (m.task.as_str(), Some(p)));
     }
     for (task, pool) in runs {
-        let opts = EpisodeOptions { dynamics: Some(dynamics), pool, ..EpisodeOptions::default() };
+        let opts = EpisodeOptions { physics: Some(physics), pool, ..EpisodeOptions::default() };
         let (r, _) = rollout::evaluate_policy(task, &ck.net, &ck.header.model, episodes, seed, &opts, &device)?;
         writeln!(
             log,

@@ -54,7 +54,7 @@ impl From<task::TaskError> for ApiError {
     fn from(e: task::TaskError) -> Self {
         match e {
             task::TaskError::Unknown { .. } => Self::not_found(e),
-            task::TaskError::Layout(_) | task::TaskError::Dynamics { .. } => {
+            task::TaskError::Layout(_) | task::TaskError::Physics { .. } | task::TaskError::BadPhysics(_) => {
                 Self(StatusCode::UNPROCESSABLE_ENTITY, e.to_string())
             }
         }

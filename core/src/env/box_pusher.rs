@@ -57,6 +57,49 @@ impl std::fmt::Display for Dynamics {
     }
 }
 
+/// The physics a task's env runs on: the integrator, and where Box Pusher's walls stand. A
+/// policy trains on one, its checkpoint records it, and evaluation runs on it again.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Physics {
+    /// The integrator and damping order.
+    pub dynamics: Dynamics,
+    /// Inner half-width of Box Pusher's walled world, metres; `None` keeps the task's own (1 m).
+    /// The reference has no walls; 10 m puts them beyond where its episodes go.
+    pub world_half: Option<f32>,
+}
+
+impl Physics {
+    /// The smallest and largest world half-width: the goal range (0.75 m) plus a box must fit.
+    pub const WORLD_HALF_RANGE: std::ops::RangeInclusive<f32> = 1.0..=100.0;
+
+    /// Whether this is what a config or header without the fields means: the task's own.
+    pub fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
+
+    /// Checks the world size; names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        match self.world_half {
+            Some(w) if !Self::WORLD_HALF_RANGE.contains(&w) => Err(format!(
+                "world_half is {w}; it must lie in {}..={} m",
+                Self::WORLD_HALF_RANGE.start(),
+                Self::WORLD_HALF_RANGE.end()
+            )),
+            _ => Ok(()),
+        }
+    }
+}
+
+impl std::fmt::Display for Physics {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} dynamics", self.dynamics)?;
+        match self.world_half {
+            Some(w) => write!(f, " with walls {w} m from the centre"),
+            None => Ok(()),
+        }
+    }
+}
+
 /// Which scene a Box Pusher env lays out at reset.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -241,6 +284,12 @@ impl BoxPusher {
     /// Switches the dynamics; takes effect at the next reset.
     pub fn set_dynamics(&mut self, dynamics: Dynamics) {
         self.cfg.dynamics = dynamics;
+    }
+
+    /// Moves the walls to `world_half` from the centre; takes effect at the next reset.
+    pub fn set_world_half(&mut self, world_half: f32) {
+        self.cfg.world_half = world_half;
+        self.spec.observation = BoxSpace::uniform(4, -self.cfg.bound(), self.cfg.bound());
     }
 
     /// Teleports the box (an intervention): it comes to rest at `xy`, clamped into the world.
@@ -520,6 +569,22 @@ mod tests {
         // The derivation's figures (DESIGN.md): 4.50, 2.17 and 0.77 cm per step.
         assert!(close(reference_displacement(&cfg, 1.0), 0.0450, 0.01));
         assert!(close(reference_displacement(&cfg, 0.2), 0.0077, 0.01));
+    }
+
+    #[test]
+    fn walls_farther_out_let_the_box_past_one_metre() {
+        let push_right = |world_half: f32| {
+            let mut env = env(Dynamics::Rapier);
+            env.set_world_half(world_half);
+            env.reset_to(&BoxPusherLayout { goal: [0.0, 0.8], agent: [0.3, 0.0], box_: [0.4, 0.0], obstacles: vec![] });
+            (0..60).map(|_| env.step(&[1.0, 0.0]).unwrap().obs[2]).fold(f32::MIN, f32::max)
+        };
+        let stopped = push_right(1.0);
+        assert!(stopped < 1.0, "the default walls stop the box near 0.95, got {stopped}");
+        assert!(push_right(10.0) > 2.0, "walls at 10 m leave it free");
+        let mut env = env(Dynamics::Rapier);
+        env.set_world_half(10.0);
+        assert_eq!(env.spec().observation.high[0], 9.95);
     }
 
     #[test]

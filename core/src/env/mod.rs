@@ -11,7 +11,7 @@ pub mod stack;
 mod time_limit;
 pub mod xmagical;
 
-pub use box_pusher::{BoxPusher, BoxPusherConfig, BoxPusherLayout, BoxPusherScene, Dynamics, SILO_OBSTACLES};
+pub use box_pusher::{BoxPusher, BoxPusherConfig, BoxPusherLayout, BoxPusherScene, Dynamics, Physics, SILO_OBSTACLES};
 pub use time_limit::TimeLimit;
 
 use serde::Serialize;

@@ -12,7 +12,7 @@ use burn::tensor::{Device, Tensor};
 use serde::{Deserialize, Serialize};
 
 use super::{ActorCritic, ModelConfig};
-use crate::env::Dynamics;
+use crate::env::{Dynamics, Physics};
 
 /// The checkpoint format this build writes and reads.
 pub const FORMAT_VERSION: u32 = 1;
@@ -37,8 +37,18 @@ pub struct CheckpointHeader {
     /// the field means `rapier`, what every policy before the physics audit used.
     #[serde(default)]
     pub dynamics: Dynamics,
+    /// Box Pusher's world half-width the policy was trained in; absent means the task's own.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub world_half: Option<f32>,
     /// Free-form facts about the run (epoch, env steps, seed, …).
     pub extra: serde_json::Value,
+}
+
+impl CheckpointHeader {
+    /// The physics the policy was trained on, which evaluation runs it on again.
+    pub fn physics(&self) -> Physics {
+        Physics { dynamics: self.dynamics, world_half: self.world_half }
+    }
 }
 
 /// A policy with its header.

@@ -337,6 +337,7 @@ fn header(cfg: &ModelConfig) -> CheckpointHeader {
         obs_names: vec!["agent_x".into(), "agent_y".into(), "box_x".into(), "box_y".into()],
         plan_layout: vec!["agent_x".into(), "agent_y".into(), "box_x".into(), "box_y".into()],
         dynamics: Default::default(),
+        world_half: None,
         extra: serde_json::json!({"epoch": 3}),
     }
 }

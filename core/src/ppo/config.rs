@@ -4,7 +4,7 @@
 use rand::distr::weighted::WeightedIndex;
 use serde::{Deserialize, Serialize};
 
-use crate::env::Dynamics;
+use crate::env::{Dynamics, Physics};
 use crate::model::{Arch, ModelConfig};
 use crate::plan::PlanFamily;
 use crate::rollout::TRAIN_SEED_BASE;
@@ -196,12 +196,21 @@ pub struct EnvConfig {
     /// the field means `rapier`, what every run before the physics audit used.
     #[serde(default, skip_serializing_if = "Dynamics::is_rapier")]
     pub dynamics: Dynamics,
+    /// Box Pusher's world half-width, metres (the reference has no walls; 10 puts them out of
+    /// reach); absent keeps the task's 1 m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub world_half: Option<f32>,
 }
 
 impl EnvConfig {
     /// Whether every field has its default (then configs and headers leave the section out).
     pub fn is_default(&self) -> bool {
         self == &Self::default()
+    }
+
+    /// The physics training episodes run on.
+    pub fn physics(&self) -> Physics {
+        Physics { dynamics: self.dynamics, world_half: self.world_half }
     }
 }
 
@@ -232,10 +241,10 @@ impl Default for ValidationConfig {
 }
 
 impl TrainConfig {
-    /// The task this run trains on, with the run's dynamics.
+    /// The task this run trains on, with the run's physics.
     pub fn make_task(&self) -> Result<Box<dyn TaskEnv>, String> {
         let mut t = task::make(&self.task).map_err(|e| e.to_string())?;
-        t.set_dynamics(self.env.dynamics).map_err(|e| e.to_string())?;
+        t.set_physics(self.env.physics()).map_err(|e| e.to_string())?;
         Ok(t)
     }
 
@@ -264,6 +273,7 @@ impl TrainConfig {
         if self.env.train_pool > MAX_TRAIN_POOL {
             return Err(format!("env.train_pool is {}, the most is {MAX_TRAIN_POOL}", self.env.train_pool));
         }
+        self.env.physics().validate().map_err(|e| format!("env.{e}"))?;
         let v = &self.validation;
         if v.every > 0 && (v.episodes == 0 || v.seed.saturating_add(v.episodes as u64) > TRAIN_SEED_BASE) {
             return Err(format!(

@@ -148,6 +148,7 @@ impl Trainer {
                 obs_names: t.spec().observation_names.iter().map(|s| s.to_string()).collect(),
                 plan_layout: t.info().layout.names.iter().map(|s| s.to_string()).collect(),
                 dynamics: self.cfg.env.dynamics,
+                world_half: self.cfg.env.world_half,
                 extra,
             },
             net: self.net.valid(),
@@ -171,7 +172,7 @@ impl Trainer {
     pub fn validate_until(&self, stop: &dyn Fn() -> bool) -> Result<Option<EvalReport>, RolloutError> {
         let v = &self.cfg.validation;
         let (net, device) = (self.net.valid(), self.device.clone().inner());
-        let opts = EpisodeOptions { dynamics: Some(self.cfg.env.dynamics), ..Default::default() };
+        let opts = EpisodeOptions { physics: Some(self.cfg.env.physics()), ..Default::default() };
         let mut episodes = Vec::with_capacity(v.episodes);
         for first in (0..v.episodes).step_by(VALIDATION_CHUNK) {
             if stop() {

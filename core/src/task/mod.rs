@@ -5,7 +5,7 @@ use serde::Serialize;
 
 use crate::env::couch::{self, CouchConfig, CouchMoving};
 use crate::env::{
-    BoxPusher, BoxPusherConfig, BoxPusherScene, Dynamics, Env, EnvError, EnvSpec, Intervention, StepResult, TimeLimit,
+    BoxPusher, BoxPusherConfig, BoxPusherScene, Env, EnvError, EnvSpec, Intervention, Physics, StepResult, TimeLimit,
 };
 use crate::plan::{self, PlanConfig, PlanError, PlanFamily, StateLayout, box_pusher::AxisOrder};
 use crate::reward::RewardConfig;
@@ -103,9 +103,13 @@ pub trait TaskEnv: Env {
     fn set_interventions(&mut self, _k: usize, _to: KnockTo) -> bool {
         false
     }
-    /// Switches the physics' dynamics from the next reset on; tasks with one kind refuse others.
-    fn set_dynamics(&mut self, dynamics: Dynamics) -> Result<(), TaskError> {
-        if dynamics.is_rapier() { Ok(()) } else { Err(TaskError::Dynamics { id: self.info().id.clone(), dynamics }) }
+    /// Switches the physics from the next reset on; tasks with one kind refuse others.
+    fn set_physics(&mut self, physics: Physics) -> Result<(), TaskError> {
+        if physics.is_default() {
+            Ok(())
+        } else {
+            Err(TaskError::Physics { id: self.info().id.clone(), physics: physics.to_string() })
+        }
     }
     /// The concrete task, for controllers written for it (oracles).
     fn as_any(&self) -> &dyn std::any::Any;
@@ -176,14 +180,18 @@ pub enum TaskError {
     /// A custom Block Stacking layout or Open Drawer cabinet was malformed.
     #[error("bad layout: {0}")]
     Layout(String),
-    /// The task has no such dynamics (only Box Pusher offers the reference's PhysX step).
-    #[error("task `{id}` has no `{dynamics}` dynamics; it runs on rapier's")]
-    Dynamics {
+    /// The task has no such physics (only Box Pusher's family offers the reference's PhysX step
+    /// and a choice of walls).
+    #[error("task `{id}` has no {physics}; it runs on rapier's dynamics in its own world")]
+    Physics {
         /// The task's id.
         id: String,
-        /// The dynamics asked for.
-        dynamics: Dynamics,
+        /// What was asked for, in words.
+        physics: String,
     },
+    /// The physics' settings were out of range.
+    #[error("bad physics: {0}")]
+    BadPhysics(String),
 }
 
 /// The ids of all registered tasks.
@@ -303,6 +311,8 @@ const BOX_PUSHER_REWARD: RewardConfig = RewardConfig {
 pub struct BoxPusherTask {
     env: TimeLimit<BoxPusher>,
     info: TaskInfo,
+    /// The task's own world half-width, which physics without one restores.
+    world_half: f32,
 }
 
 impl BoxPusherTask {
@@ -328,7 +338,7 @@ impl BoxPusherTask {
             // The obstacle task orders its axes by the obstacles, not by the variant.
             plan_variants: if obstacles { 1 } else { 4 },
         };
-        Self { env: TimeLimit::new(BoxPusher::new(cfg), 200), info }
+        Self { env: TimeLimit::new(BoxPusher::new(cfg), 200), info, world_half: world }
     }
 
     /// SILO's Obstacle Push (reference §2.6, constants from §8): the plan carries the box straight
@@ -350,7 +360,8 @@ impl BoxPusherTask {
             // The reference's four dataset variants all use planner type 0 (one plan per layout).
             plan_variants: 1,
         };
-        Self { env: TimeLimit::new(BoxPusher::new(cfg), 50), info }
+        let world_half = cfg.world_half;
+        Self { env: TimeLimit::new(BoxPusher::new(cfg), 50), info, world_half }
     }
 
     /// The underlying physics env (for interventions and rendering).
@@ -393,8 +404,12 @@ impl TaskEnv for BoxPusherTask {
     fn goal(&self) -> Vec<f32> {
         self.env().layout().goal.to_vec()
     }
-    fn set_dynamics(&mut self, dynamics: Dynamics) -> Result<(), TaskError> {
-        self.env_mut().set_dynamics(dynamics);
+    fn set_physics(&mut self, physics: Physics) -> Result<(), TaskError> {
+        physics.validate().map_err(TaskError::BadPhysics)?;
+        let world_half = physics.world_half.unwrap_or(self.world_half);
+        self.env_mut().set_dynamics(physics.dynamics);
+        self.env_mut().set_world_half(world_half);
+        self.info.layout = plan::box_pusher::layout(world_half);
         Ok(())
     }
     fn plan(&self, variant: usize) -> Result<Vec<Vec<f32>>, PlanError> {
@@ -434,6 +449,8 @@ impl TaskEnv for BoxPusherTask {
         serde_json::json!({
             "kind": "box-pusher",
             "world_half": cfg.world_half,
+            // Walls moved out of reach still leave the table the episodes start on in view.
+            "view_half": self.world_half.min(cfg.world_half),
             "half_size": cfg.half_size,
             "agent_half": cfg.agent_half,
             "box_angle": self.env().box_angle(),
@@ -607,6 +624,22 @@ mod tests {
             let max = task.info().max_steps;
             check_env(task.as_mut(), 11, max + 1).unwrap_or_else(|e| panic!("{id}: {e}"));
         }
+    }
+
+    #[test]
+    fn only_box_pushers_change_physics_and_bad_worlds_are_refused() {
+        use crate::env::Dynamics;
+        let open = Physics { dynamics: Dynamics::Rapier, world_half: Some(10.0) };
+        let mut bp = make("box-pusher").unwrap();
+        bp.set_physics(open).unwrap();
+        assert_eq!(bp.info().layout.high[0], 10.0, "plans may use the wider world");
+        bp.set_physics(Physics::default()).unwrap();
+        assert_eq!(bp.info().layout.high[0], 1.0, "the default restores the task's own walls");
+        let small = Physics { world_half: Some(0.5), ..open };
+        assert!(matches!(bp.set_physics(small), Err(TaskError::BadPhysics(_))));
+        let err = make("couch-short-3").unwrap().set_physics(open).unwrap_err();
+        assert!(err.to_string().contains("walls 10 m from the centre"), "{err}");
+        make("couch-short-3").unwrap().set_physics(Physics::default()).unwrap();
     }
 
     #[test]
