@@ -20,6 +20,29 @@ pub struct RewardConfig {
     pub end_window: usize,
     /// The weight λ_task of the env's task reward.
     pub task_weight: f32,
+    /// Which terms the reward sums.
+    #[serde(default)]
+    pub mode: RewardMode,
+}
+
+/// Which terms a step's reward sums.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RewardMode {
+    /// Trajectory following plus `λ_task·R_task`: what the reference's released configs train
+    /// every model on, GC included (spec/reference.md §4.3).
+    #[default]
+    Trajectory,
+    /// `λ_task·R_task` alone: what the paper's text says its GC baseline receives ("the original
+    /// task reward"). The matcher still runs, so match fractions stay comparable.
+    Task,
+}
+
+impl RewardMode {
+    /// Whether this is the default, [`RewardMode::Trajectory`] (configs then leave it out).
+    pub fn is_trajectory(&self) -> bool {
+        *self == Self::Trajectory
+    }
 }
 
 /// The matcher's memory over an episode: `farthest` never decreases.
@@ -135,6 +158,9 @@ pub fn trajectory_reward(
     let last = plan_len.saturating_sub(1);
     let frac = if last == 0 { 1.0 } else { state.farthest as f32 / last as f32 };
     let mut terms = RewardTerms { task: cfg.task_weight * task_reward, ..Default::default() };
+    if cfg.mode == RewardMode::Task {
+        return terms;
+    }
     if outcome.improved {
         terms.progress = (10.0 + 50.0 * frac) * (1.0 - tanh(cfg.w * outcome.d_farthest));
     } else if state.farthest + cfg.end_window > last {
@@ -156,6 +182,7 @@ mod tests {
             end_bonus: 5.0,
             end_window: 1,
             task_weight: 0.1,
+            mode: RewardMode::Trajectory,
         }
     }
 

@@ -21,7 +21,7 @@ use super::{Trainer, host};
 use crate::controller::{Controller, gather_inputs, step_input};
 use crate::rollout::TRAIN_SEED_BASE;
 use crate::task;
-use crate::traj_env::{PlaneAxes, TrajConfig, TrajectoryEnv};
+use crate::traj_env::{PlaneAxes, TrajConfig};
 
 /// Settings of the DAgger warm start (all rounds together take `rounds · episodes` episodes).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -189,7 +189,7 @@ impl Trainer {
         let mut obs = Vec::with_capacity(seeds.len());
         let mut oracles: Vec<Box<dyn Controller>> = Vec::with_capacity(seeds.len());
         for &seed in seeds {
-            let mut env = TrajectoryEnv::new(self.cfg.make_task()?, traj_cfg.clone());
+            let mut env = self.cfg.make_env(traj_cfg.clone())?;
             obs.push(env.reset(seed).map_err(|e| e.to_string())?);
             oracles.push(crate::controller::oracle(env.task()));
             envs.push(env);

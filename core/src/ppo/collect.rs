@@ -223,7 +223,7 @@ impl Trainer {
         let mut episodes = vec![0usize; p.n_envs];
         let mut starts = Starts { pool: self.pool(), plans: self.plan_mix() };
         for i in 0..p.n_envs {
-            let mut env = TrajectoryEnv::new(self.cfg.make_task()?, traj_cfg.clone());
+            let mut env = self.cfg.make_env(traj_cfg.clone())?;
             let st = self.episode_start(i, 0, &mut starts);
             obs.push(env.reset_drawn(st.seed, st.family, st.draw).map_err(|e| e.to_string())?);
             envs.push(env);

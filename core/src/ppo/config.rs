@@ -7,8 +7,10 @@ use serde::{Deserialize, Serialize};
 use crate::env::{Dynamics, Physics};
 use crate::model::{Arch, ModelConfig};
 use crate::plan::PlanFamily;
+use crate::reward::{RewardConfig, RewardMode};
 use crate::rollout::TRAIN_SEED_BASE;
 use crate::task::{self, TaskEnv};
+use crate::traj_env::{TrajConfig, TrajectoryEnv};
 
 use super::clone;
 /// PPO settings (decisions.md, PPO).
@@ -200,6 +202,10 @@ pub struct EnvConfig {
     /// reach); absent keeps the task's 1 m.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub world_half: Option<f32>,
+    /// Which reward training episodes pay: `trajectory` (the default, the reference's configs) or
+    /// `task`, the task reward alone (the paper's text for GC).
+    #[serde(default, skip_serializing_if = "RewardMode::is_trajectory")]
+    pub reward: RewardMode,
 }
 
 impl EnvConfig {
@@ -246,6 +252,17 @@ impl TrainConfig {
         let mut t = task::make(&self.task).map_err(|e| e.to_string())?;
         t.set_physics(self.env.physics()).map_err(|e| e.to_string())?;
         Ok(t)
+    }
+
+    /// A training episode's env: the task on this run's physics, wrapped with `traj` and paying
+    /// this run's reward.
+    pub fn make_env(&self, traj: TrajConfig) -> Result<TrajectoryEnv, String> {
+        let mut env = TrajectoryEnv::new(self.make_task()?, traj);
+        if !self.env.reward.is_trajectory() {
+            let reward = RewardConfig { mode: self.env.reward, ..env.task().info().reward.clone() };
+            env.set_reward_config(reward);
+        }
+        Ok(env)
     }
 
     /// Checks values and divisibility against each other and against the task; names the field.

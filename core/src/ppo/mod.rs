@@ -277,6 +277,40 @@ mod tests {
         evaluate("box-pusher", &traj, 32, 0, &EpisodeOptions::default(), &make).unwrap().0.return_mean
     }
 
+    /// `env.reward = "task"` pays the task term alone while the matcher still follows the plan;
+    /// the default pays the trajectory terms on the same episode.
+    #[test]
+    fn a_task_reward_run_pays_the_task_term_alone() {
+        let env: EnvConfig = serde_json::from_str(r#"{"reward": "task"}"#).unwrap();
+        let cfg =
+            TrainConfig { model: ModelConfig::box_pusher(Arch::Gc), env, ..box_pusher_run(1, PpoConfig::default()) };
+        assert_eq!(cfg.env.reward, crate::reward::RewardMode::Task);
+        let traj = TrajConfig::for_policy(&cfg.model);
+        let trajectory = TrainConfig { env: EnvConfig::default(), ..cfg.clone() };
+        let run = |cfg: &TrainConfig| {
+            let mut env = cfg.make_env(traj.clone()).unwrap();
+            let mut obs = env.reset(7).unwrap();
+            let mut oracle = crate::controller::oracle(env.task());
+            let (mut plan_terms, mut task_terms, mut total) = (0.0, 0.0, 0.0);
+            while !env.is_over() {
+                let a = oracle.act(&env, &obs);
+                let (next, r) = env.step(&a).unwrap();
+                plan_terms += r.info.term("progress").unwrap() + r.info.term("end_bonus").unwrap();
+                task_terms += r.info.term("task").unwrap();
+                total += r.reward;
+                obs = next;
+            }
+            (plan_terms, task_terms, total, env.match_state().farthest)
+        };
+        let (plan_terms, task_terms, total, farthest) = run(&cfg);
+        assert_eq!(plan_terms, 0.0);
+        assert!(task_terms < 0.0 && (total - task_terms).abs() < 1e-4, "task {task_terms}, total {total}");
+        let (plan_default, task_default, _, farthest_default) = run(&trajectory);
+        assert!(plan_default > 10.0, "the oracle's episode earns trajectory reward by default: {plan_default}");
+        assert_eq!((task_default, farthest_default), (task_terms, farthest));
+        assert!(farthest > 0);
+    }
+
     /// Brax-style learning check: 20k env steps of PPO must lift the deterministic return on 32
     /// fixed eval seeds well above the untrained policy's (≈31) and a random policy's (≈27).
     #[test]

@@ -117,6 +117,7 @@ impl DrawerTask {
                 end_bonus: 10.0,
                 end_window: 1,
                 task_weight: 0.02,
+                mode: crate::reward::RewardMode::Trajectory,
             },
             sub_goal_ahead: 10,
             replan_after: MAX_STEPS,

@@ -305,6 +305,7 @@ const BOX_PUSHER_REWARD: RewardConfig = RewardConfig {
     end_bonus: 5.0,
     end_window: 1,
     task_weight: 0.1,
+    mode: crate::reward::RewardMode::Trajectory,
 };
 
 /// Box Pusher (train) and Box Pusher w/ Obstacles (test) as tasks.
@@ -512,6 +513,7 @@ impl CouchTask {
                 end_bonus: 10.0,
                 end_window: 4,
                 task_weight: 0.5,
+                mode: crate::reward::RewardMode::Trajectory,
             },
             sub_goal_ahead: 5,
             replan_after: 100,

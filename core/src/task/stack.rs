@@ -244,6 +244,7 @@ impl StackTask {
                 end_bonus: 10.0,
                 end_window: 1,
                 task_weight: 0.2,
+                mode: crate::reward::RewardMode::Trajectory,
             },
             sub_goal_ahead: 10,
             replan_after: REPLAN_AFTER,

@@ -45,6 +45,7 @@ impl XMagicalTask {
                 end_bonus: 10.0,
                 end_window: 1,
                 task_weight: 0.2,
+                mode: crate::reward::RewardMode::Trajectory,
             },
             sub_goal_ahead: 10,
             replan_after: max_steps,
