@@ -340,8 +340,10 @@ mod tests {
                 assert!(row.matches(" ± ").count() >= 5, "{row}");
             }
             if fam == "box-pusher" {
-                // GC from scratch ships seed 1332 (57.8%) and records seeds 2586 (18.8%) and 5844 (12.5%).
+                // GC on the trajectory reward ships seed 1332 (57.8%) and records seeds 2586 (18.8%) and 5844 (12.5%).
                 assert!(md.contains("3 training seeds: 29.7 ± 14.2"), "{md}");
+                // GC on the task reward ships seed 1332 and records the reference's other four.
+                assert!(md.contains("5 training seeds: 95.5 ± 1.0"), "{md}");
             }
             let svg = std::fs::read_to_string(out.join("img").join(format!("{fam}-success.svg"))).unwrap();
             assert!(svg.contains("<polyline"), "{fam}: no curve drawn");
