@@ -72,6 +72,35 @@ fn rollout_is_deterministic_and_reports_a_digest() {
     assert!(matched < len && 2 * matched >= len, "{a}");
 }
 
+/// `--trace` writes the plan, then one line per step whose rewards add up to the reported return
+/// and whose matcher ends where the report says.
+#[test]
+fn rollout_trace_records_every_step() {
+    let dir = std::env::temp_dir().join(format!("tr2-trace-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("trace.jsonl");
+    let v = json(&["rollout", "--task", "box-pusher", "--seed", "7", "--trace", path.to_str().unwrap(), "--json"]);
+    let text = std::fs::read_to_string(&path).unwrap();
+    let lines: Vec<Value> = text.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let report = &v["report"];
+    assert_eq!(lines[0]["plan"].as_array().unwrap().len() as u64, report["plan_len"].as_u64().unwrap());
+    let steps = &lines[1..];
+    assert_eq!(steps.len() as u64, report["steps"].as_u64().unwrap());
+    for (i, s) in steps.iter().enumerate() {
+        assert_eq!(s["t"].as_u64().unwrap(), i as u64 + 1);
+        assert_eq!(s["obs"].as_array().unwrap().len(), 4);
+    }
+    let sum: f64 = steps.iter().map(|s| s["reward"].as_f64().unwrap()).sum();
+    assert!((sum - report["return"].as_f64().unwrap()).abs() < 1e-3, "{sum} vs {report}");
+    let last = steps.last().unwrap();
+    assert_eq!(last["farthest"], report["matched"]);
+    assert_eq!(last["success"], report["success"]);
+    // A trace does not change the episode.
+    let plain = json(&["rollout", "--task", "box-pusher", "--seed", "7", "--json"]);
+    assert_eq!(plain["report"]["digest"], report["digest"]);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 #[test]
 fn eval_reports_the_documented_fields() {
     let v =

@@ -232,12 +232,46 @@ impl EpisodeDigest {
     }
 }
 
+/// One step of an episode as [`run_episode_traced`] records it: what the matcher saw and paid.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TraceStep {
+    /// Steps taken so far, this one included.
+    pub t: usize,
+    /// The action the controller chose.
+    pub action: Vec<f32>,
+    /// The observation this step reached.
+    pub obs: Vec<f32>,
+    /// The step's reward.
+    pub reward: f32,
+    /// Each reward term by name.
+    pub terms: Vec<(&'static str, f32)>,
+    /// The matcher after the step: the farthest plan index reached so far.
+    pub farthest: usize,
+    /// The plan index matched on this step (0 when nothing matched).
+    pub closest: usize,
+    /// The plan followed, counted from 1 (a re-plan starts the next).
+    pub plan: usize,
+    /// Whether the task is solved in the state reached.
+    pub success: bool,
+}
+
 /// Runs one episode of `controller` from `seed`, following the heuristic plan.
 pub fn run_episode(
     env: &mut TrajectoryEnv,
     controller: &mut dyn Controller,
     seed: u64,
     opts: &EpisodeOptions,
+) -> Result<EpisodeReport, RolloutError> {
+    run_episode_traced(env, controller, seed, opts, None)
+}
+
+/// [`run_episode`], handing every step to `on_step` when given (for `tr2 rollout --trace`).
+pub fn run_episode_traced(
+    env: &mut TrajectoryEnv,
+    controller: &mut dyn Controller,
+    seed: u64,
+    opts: &EpisodeOptions,
+    mut on_step: Option<&mut dyn FnMut(TraceStep)>,
 ) -> Result<EpisodeReport, RolloutError> {
     let max_steps = opts.max_steps.unwrap_or(env.task().info().max_steps);
     env.task_mut().set_max_steps(max_steps);
@@ -269,6 +303,20 @@ pub fn run_episode(
         steps += 1;
         // A new part of a multi-part build restarts the re-plan timeout.
         since_plan = if next.plan_version == obs.plan_version { since_plan + 1 } else { 0 };
+        if let Some(f) = on_step.as_mut() {
+            let m = env.match_state();
+            f(TraceStep {
+                t: steps,
+                action,
+                obs: next.obs.clone(),
+                reward: r.reward,
+                terms: r.info.terms.clone(),
+                farthest: m.farthest,
+                closest: m.closest,
+                plan: env.plans_made(),
+                success: r.info.success,
+            });
+        }
         obs = next;
         if r.terminated || r.truncated || (opts.stop_on_success && r.info.success) {
             break r.info.success;

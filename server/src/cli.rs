@@ -82,6 +82,10 @@ enum Command {
         checkpoint: Option<PathBuf>,
         #[command(flatten)]
         episode: EpisodeArgs,
+        /// Write the episode here as JSON lines: first the plan (full resolution and the policy's
+        /// tokens), then one line per step (action, observation, reward terms, the matcher's indices).
+        #[arg(long)]
+        trace: Option<PathBuf>,
         /// Print JSON.
         #[arg(long)]
         json: bool,
@@ -413,8 +417,8 @@ where
         Some(Command::Plan { task, seed, sketch, out: path }) => {
             plan(&task, seed, sketch.as_deref(), path.as_deref(), out)
         }
-        Some(Command::Rollout { task, controller, seed, checkpoint, episode, json }) => {
-            rollout_one(&task, controller, seed, checkpoint.as_deref(), &episode, json, out)
+        Some(Command::Rollout { task, controller, seed, checkpoint, episode, trace, json }) => {
+            rollout_one(&task, controller, seed, checkpoint.as_deref(), &episode, trace.as_deref(), json, out)
         }
         Some(Command::Eval { task, controller, episodes, seed, checkpoint, episode, json }) => {
             if episodes == 0 {
@@ -566,12 +570,14 @@ fn plan(task_id: &str, seed: u64, sketch: Option<&Path>, path: Option<&Path>, ou
     Ok(())
 }
 
+#[allow(clippy::too_many_arguments)]
 fn rollout_one(
     task_id: &str,
     kind: ControllerKind,
     seed: u64,
     checkpoint: Option<&Path>,
     args: &EpisodeArgs,
+    trace: Option<&Path>,
     json: bool,
     out: &mut dyn Write,
 ) -> Result<()> {
@@ -591,7 +597,23 @@ fn rollout_one(
             (env, c, format!("{kind:?}").to_lowercase(), args.options())
         }
     };
-    let report = rollout::run_episode(&mut env, controller.as_mut(), seed, &opts)?;
+    let report = match trace {
+        None => rollout::run_episode(&mut env, controller.as_mut(), seed, &opts)?,
+        Some(path) => {
+            let mut steps = Vec::new();
+            let report =
+                rollout::run_episode_traced(&mut env, controller.as_mut(), seed, &opts, Some(&mut |s| steps.push(s)))?;
+            // The plan is the one followed at the end (a re-plan replaces the first).
+            let plan = env.plan();
+            let mut text = serde_json::to_string(&json!({"plan": plan.full, "tokens": plan.tokens}))?;
+            for s in &steps {
+                text.push('\n');
+                text.push_str(&serde_json::to_string(s)?);
+            }
+            std::fs::write(path, text + "\n").with_context(|| format!("writing {}", path.display()))?;
+            report
+        }
+    };
     if json {
         writeln!(out, "{}", serde_json::to_string(&json!({"task": task_id, "controller": who, "report": report}))?)?;
     } else {
