@@ -101,6 +101,21 @@ fn rollout_trace_records_every_step() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// `--substeps` runs Block Stacking at another physics rate; out of range, or on a task without
+/// sub-steps, it is refused by name.
+#[test]
+fn eval_takes_block_stacking_s_physics_rate() {
+    let fast =
+        json(&["eval", "--task", "stack-tower-2", "--episodes", "2", "--seed", "3", "--substeps", "5", "--json"]);
+    let own = json(&["eval", "--task", "stack-tower-2", "--episodes", "2", "--seed", "3", "--json"]);
+    assert_eq!(fast["successes"], 2, "{fast}");
+    assert_ne!(fast["return_mean"], own["return_mean"], "other physics, other episodes");
+    let err = tr2(&["eval", "--task", "stack-tower-2", "--episodes", "1", "--substeps", "0"]).unwrap_err();
+    assert!(err.contains("substeps is 0"), "{err}");
+    let err = tr2(&["eval", "--task", "box-pusher", "--episodes", "1", "--substeps", "5"]).unwrap_err();
+    assert!(err.contains("5 sub-steps"), "{err}");
+}
+
 #[test]
 fn eval_reports_the_documented_fields() {
     let v =

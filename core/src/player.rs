@@ -310,13 +310,16 @@ mod tests {
                 plan_layout: t.info().layout.names.iter().map(|s| s.to_string()).collect(),
                 dynamics: physics.dynamics,
                 world_half: physics.world_half,
+                substeps: physics.substeps,
                 extra: serde_json::json!({}),
             },
             net: ActorCritic::new(&cfg, 3, &device),
         };
-        let open = Physics { dynamics: Dynamics::Rapier, world_half: Some(10.0) };
+        let open = Physics { dynamics: Dynamics::Rapier, world_half: Some(10.0), substeps: None };
         let mut digests = Vec::new();
-        for physics in Dynamics::ALL.map(|dynamics| Physics { dynamics, world_half: None }).into_iter().chain([open]) {
+        for physics in
+            Dynamics::ALL.map(|dynamics| Physics { dynamics, ..Physics::default() }).into_iter().chain([open])
+        {
             let mut p = Player::with_policy("box-pusher", 4, ck(physics), &device, false).unwrap();
             p.step(200).unwrap();
             let mut env = TrajectoryEnv::new(task::make("box-pusher").unwrap(), TrajConfig::for_policy(&cfg));

@@ -477,7 +477,7 @@ mod tests {
 
     #[test]
     fn the_oracle_solves_box_pusher_on_the_reference_dynamics() {
-        let physics = Physics { dynamics: crate::env::Dynamics::Physx, world_half: None };
+        let physics = Physics { dynamics: crate::env::Dynamics::Physx, ..Physics::default() };
         let opts = EpisodeOptions { physics: Some(physics), ..Default::default() };
         let (r, _) =
             evaluate("box-pusher", &TrajConfig::default(), 32, 0, &opts, &|env| crate::controller::oracle(env.task()))

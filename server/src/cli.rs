@@ -216,6 +216,10 @@ struct EpisodeArgs {
     /// them out of reach); defaults to the checkpoint's own (1 for the oracle and unlabelled ones).
     #[arg(long, value_name = "M")]
     world_half: Option<f32>,
+    /// Block Stacking's physics steps per control step (25, 500 Hz, is the task's; 5 runs about
+    /// 5× faster); defaults to the checkpoint's own (the task's for the oracle and unlabelled ones).
+    #[arg(long, value_name = "N")]
+    substeps: Option<usize>,
     /// Which plans the episodes follow: `heuristic` (the paper's), or a generated family of the
     /// shapes people draw: `line`, `bend`, or `arc` (held out: no shipped config trains on it).
     #[arg(long, default_value_t = PlanFamily::Heuristic)]
@@ -232,7 +236,7 @@ impl EpisodeArgs {
         self.options_with(self.replan, self.interventions, self.knock_to)
     }
 
-    /// The options for a checkpoint: its own physics unless `--dynamics` or `--world-half` say otherwise.
+    /// The options for a checkpoint: its own physics unless `--dynamics`, `--world-half` or `--substeps` say otherwise.
     fn options_for(&self, ck: &Checkpoint) -> EpisodeOptions {
         EpisodeOptions { physics: Some(self.physics_for(Some(ck))), ..self.options() }
     }
@@ -240,7 +244,11 @@ impl EpisodeArgs {
     /// The physics the flags ask for, each falling back to the checkpoint's, then the task's.
     fn physics_for(&self, ck: Option<&Checkpoint>) -> Physics {
         let own = ck.map(|ck| ck.header.physics()).unwrap_or_default();
-        Physics { dynamics: self.dynamics.unwrap_or(own.dynamics), world_half: self.world_half.or(own.world_half) }
+        Physics {
+            dynamics: self.dynamics.unwrap_or(own.dynamics),
+            world_half: self.world_half.or(own.world_half),
+            substeps: self.substeps.or(own.substeps),
+        }
     }
 
     /// The options with re-planning and the knocks set explicitly (the intervention table).

@@ -57,8 +57,9 @@ impl std::fmt::Display for Dynamics {
     }
 }
 
-/// The physics a task's env runs on: the integrator, and where Box Pusher's walls stand. A
-/// policy trains on one, its checkpoint records it, and evaluation runs on it again.
+/// The physics a task's env runs on: the integrator, where Box Pusher's walls stand, and how
+/// finely Block Stacking sub-steps. A policy trains on one, its checkpoint records it, and
+/// evaluation runs on it again.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Physics {
     /// The integrator and damping order.
@@ -66,35 +67,51 @@ pub struct Physics {
     /// Inner half-width of Box Pusher's walled world, metres; `None` keeps the task's own (1 m).
     /// The reference has no walls; 10 m puts them beyond where its episodes go.
     pub world_half: Option<f32>,
+    /// Physics steps per control step of the sub-stepped tasks (Block Stacking and SILO's Pick &
+    /// Place: 25, i.e. 500 Hz); `None` keeps the task's own. 5 runs them about 5× faster and
+    /// costs a 500 Hz policy a few points on the tallest tower (DESIGN.md, *What the physics rate costs*).
+    pub substeps: Option<usize>,
 }
 
 impl Physics {
     /// The smallest and largest world half-width: the goal range (0.75 m) plus a box must fit.
     pub const WORLD_HALF_RANGE: std::ops::RangeInclusive<f32> = 1.0..=100.0;
+    /// The fewest and most sub-steps: 1 keeps contacts at 20 Hz, 100 (2 kHz) is past any gain.
+    pub const SUBSTEPS_RANGE: std::ops::RangeInclusive<usize> = 1..=100;
 
     /// Whether this is what a config or header without the fields means: the task's own.
     pub fn is_default(&self) -> bool {
         *self == Self::default()
     }
 
-    /// Checks the world size; names the field.
+    /// Checks the world size and the sub-steps; names the field.
     pub fn validate(&self) -> Result<(), String> {
-        match self.world_half {
-            Some(w) if !Self::WORLD_HALF_RANGE.contains(&w) => Err(format!(
+        if let Some(w) = self.world_half.filter(|w| !Self::WORLD_HALF_RANGE.contains(w)) {
+            return Err(format!(
                 "world_half is {w}; it must lie in {}..={} m",
                 Self::WORLD_HALF_RANGE.start(),
                 Self::WORLD_HALF_RANGE.end()
-            )),
-            _ => Ok(()),
+            ));
         }
+        if let Some(n) = self.substeps.filter(|n| !Self::SUBSTEPS_RANGE.contains(n)) {
+            return Err(format!(
+                "substeps is {n}; it must lie in {}..={}",
+                Self::SUBSTEPS_RANGE.start(),
+                Self::SUBSTEPS_RANGE.end()
+            ));
+        }
+        Ok(())
     }
 }
 
 impl std::fmt::Display for Physics {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "{} dynamics", self.dynamics)?;
-        match self.world_half {
-            Some(w) => write!(f, " with walls {w} m from the centre"),
+        if let Some(w) = self.world_half {
+            write!(f, " with walls {w} m from the centre")?;
+        }
+        match self.substeps {
+            Some(n) => write!(f, ", {n} sub-steps a control step"),
             None => Ok(()),
         }
     }

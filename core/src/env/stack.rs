@@ -228,6 +228,11 @@ impl Stack {
         &self.cfg
     }
 
+    /// Sets the physics steps per control step (at least 1) from the next reset on.
+    pub fn set_substeps(&mut self, substeps: usize) {
+        self.cfg.substeps = substeps.max(1);
+    }
+
     /// The episode's layout.
     pub fn layout(&self) -> &StackLayout {
         &self.layout

@@ -40,6 +40,10 @@ pub struct CheckpointHeader {
     /// Box Pusher's world half-width the policy was trained in; absent means the task's own.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub world_half: Option<f32>,
+    /// Block Stacking's physics steps per control step the policy was trained on; absent means
+    /// the task's own (25, what every stacking policy before the option used).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub substeps: Option<usize>,
     /// Free-form facts about the run (epoch, env steps, seed, …).
     pub extra: serde_json::Value,
 }
@@ -47,7 +51,7 @@ pub struct CheckpointHeader {
 impl CheckpointHeader {
     /// The physics the policy was trained on, which evaluation runs it on again.
     pub fn physics(&self) -> Physics {
-        Physics { dynamics: self.dynamics, world_half: self.world_half }
+        Physics { dynamics: self.dynamics, world_half: self.world_half, substeps: self.substeps }
     }
 }
 

@@ -338,6 +338,7 @@ fn header(cfg: &ModelConfig) -> CheckpointHeader {
         plan_layout: vec!["agent_x".into(), "agent_y".into(), "box_x".into(), "box_y".into()],
         dynamics: Default::default(),
         world_half: None,
+        substeps: None,
         extra: serde_json::json!({"epoch": 3}),
     }
 }
@@ -363,13 +364,19 @@ fn with_header(bytes: &[u8], edit: impl Fn(&mut serde_json::Value)) -> Vec<u8> {
 fn checkpoints_round_trip_through_files_and_bytes() {
     let cfg = ModelConfig::box_pusher(Arch::Gpt2);
     let d = device();
-    let ck = Checkpoint { header: header(&cfg), net: ActorCritic::new(&cfg, 7, &d) };
+    // A physics rate travels with the policy (Block Stacking's sub-steps; Box Pusher's fields are
+    // covered by the player's test).
+    let ck = Checkpoint {
+        header: CheckpointHeader { substeps: Some(5), ..header(&cfg) },
+        net: ActorCritic::new(&cfg, 7, &d),
+    };
     let dir = std::env::temp_dir().join(format!("tr2-ck-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("policy.safetensors");
     ck.save(&path).unwrap();
     let back = Checkpoint::load(&path, &d).unwrap();
     assert_eq!(back.header, ck.header);
+    assert_eq!(back.header.physics().substeps, Some(5));
     assert_eq!(weights(&back.net), weights(&ck.net));
     let from_bytes = Checkpoint::from_bytes(&std::fs::read(&path).unwrap(), &d).unwrap();
     assert_eq!(weights(&from_bytes.net), weights(&ck.net));

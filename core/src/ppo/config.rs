@@ -202,6 +202,10 @@ pub struct EnvConfig {
     /// reach); absent keeps the task's 1 m.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub world_half: Option<f32>,
+    /// Block Stacking's physics steps per control step (absent keeps the task's 25, 500 Hz; 5
+    /// steps the env about 5× faster: DESIGN.md, *What the physics rate costs*).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub substeps: Option<usize>,
     /// Which reward training episodes pay: `trajectory` (the default, the reference's configs) or
     /// `task`, the task reward alone (the paper's text for GC).
     #[serde(default, skip_serializing_if = "RewardMode::is_trajectory")]
@@ -216,7 +220,7 @@ impl EnvConfig {
 
     /// The physics training episodes run on.
     pub fn physics(&self) -> Physics {
-        Physics { dynamics: self.dynamics, world_half: self.world_half }
+        Physics { dynamics: self.dynamics, world_half: self.world_half, substeps: self.substeps }
     }
 }
 

@@ -149,6 +149,7 @@ impl Trainer {
                 plan_layout: t.info().layout.names.iter().map(|s| s.to_string()).collect(),
                 dynamics: self.cfg.env.dynamics,
                 world_half: self.cfg.env.world_half,
+                substeps: self.cfg.env.substeps,
                 extra,
             },
             net: self.net.valid(),
@@ -628,7 +629,17 @@ mod tests {
         let huge = ModelConfig { embed: 1 << 20, heads: 1, ..good.model.clone() };
         assert!(TrainConfig { model: huge, ..good.clone() }.validate().unwrap_err().contains("parameters"));
         let many = PpoConfig { n_envs: 1 << 20, steps_per_epoch: 1 << 20, ..PpoConfig::default() };
-        assert!(TrainConfig { ppo: many, ..good }.validate().unwrap_err().contains("ppo.n_envs"));
+        assert!(TrainConfig { ppo: many, ..good.clone() }.validate().unwrap_err().contains("ppo.n_envs"));
+        let env: EnvConfig = serde_json::from_str(r#"{"substeps": 0}"#).unwrap();
+        assert!(TrainConfig { env, ..good.clone() }.validate().unwrap_err().contains("env.substeps is 0"));
+        // A stacking run's rate reaches its env; Box Pusher has none to choose.
+        let env: EnvConfig = serde_json::from_str(r#"{"substeps": 5}"#).unwrap();
+        let stack = TrainConfig { task: "stack-train".into(), env, ..good.clone() };
+        let task = stack.make_task().unwrap();
+        let stack_env = task.as_any().downcast_ref::<crate::task::StackTask>().unwrap().env();
+        assert_eq!(stack_env.config().substeps, 5);
+        let refused = TrainConfig { task: "box-pusher".into(), ..stack }.make_task().err().unwrap();
+        assert!(refused.contains("sub-steps"), "{refused}");
     }
 
     #[test]

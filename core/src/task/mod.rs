@@ -181,8 +181,10 @@ pub enum TaskError {
     #[error("bad layout: {0}")]
     Layout(String),
     /// The task has no such physics (only Box Pusher's family offers the reference's PhysX step
-    /// and a choice of walls).
-    #[error("task `{id}` has no {physics}; it runs on rapier's dynamics in its own world")]
+    /// and a choice of walls, only Block Stacking's a choice of sub-steps).
+    #[error(
+        "task `{id}` has no {physics}; the dynamics and walls are Box Pusher's choices, the sub-steps Block Stacking's"
+    )]
     Physics {
         /// The task's id.
         id: String,
@@ -407,6 +409,10 @@ impl TaskEnv for BoxPusherTask {
     }
     fn set_physics(&mut self, physics: Physics) -> Result<(), TaskError> {
         physics.validate().map_err(TaskError::BadPhysics)?;
+        if physics.substeps.is_some() {
+            // One physics step a control step is part of the reference's dynamics here.
+            return Err(TaskError::Physics { id: self.info.id.clone(), physics: physics.to_string() });
+        }
         let world_half = physics.world_half.unwrap_or(self.world_half);
         self.env_mut().set_dynamics(physics.dynamics);
         self.env_mut().set_world_half(world_half);
@@ -631,7 +637,7 @@ mod tests {
     #[test]
     fn only_box_pushers_change_physics_and_bad_worlds_are_refused() {
         use crate::env::Dynamics;
-        let open = Physics { dynamics: Dynamics::Rapier, world_half: Some(10.0) };
+        let open = Physics { dynamics: Dynamics::Rapier, world_half: Some(10.0), substeps: None };
         let mut bp = make("box-pusher").unwrap();
         bp.set_physics(open).unwrap();
         assert_eq!(bp.info().layout.high[0], 10.0, "plans may use the wider world");

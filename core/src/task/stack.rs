@@ -4,9 +4,9 @@
 
 use rand::RngExt;
 
-use super::{KnockTo, TaskEnv, TaskInfo};
+use super::{KnockTo, TaskEnv, TaskError, TaskInfo};
 use crate::env::stack::{Stack, StackConfig, StackLayout, Wall, dist3};
-use crate::env::{Env, EnvError, EnvSpec, Intervention, StepResult, TimeLimit};
+use crate::env::{Env, EnvError, EnvSpec, Intervention, Physics, StepResult, TimeLimit};
 use crate::plan::stack::{self as stack_plan, Heights, PYRAMID_RELEASE, TOWER_RELEASE};
 use crate::plan::{PlanConfig, PlanError, PlanFamily};
 use crate::reward::RewardConfig;
@@ -165,6 +165,8 @@ pub struct StackTask {
     rng: crate::Rng,
     /// The side (±1 in y) whose wall SILO's plan passes through this episode.
     silo_side: f32,
+    /// The sub-steps it was built with, which physics without a rate goes back to.
+    own_substeps: usize,
 }
 
 impl StackTask {
@@ -252,6 +254,7 @@ impl StackTask {
             plan_variants: 1,
         };
         Self {
+            own_substeps: cfg.substeps,
             env: TimeLimit::new(Stack::new(cfg), max_steps),
             info,
             build,
@@ -452,6 +455,15 @@ impl TaskEnv for StackTask {
     fn goal(&self) -> Vec<f32> {
         let e = self.env();
         e.layout().goals[e.current()].to_vec()
+    }
+    fn set_physics(&mut self, physics: Physics) -> Result<(), TaskError> {
+        physics.validate().map_err(TaskError::BadPhysics)?;
+        // Only the rate is a choice here: the dynamics and walls are Box Pusher's.
+        if physics != (Physics { substeps: physics.substeps, ..Physics::default() }) {
+            return Err(TaskError::Physics { id: self.info.id.clone(), physics: physics.to_string() });
+        }
+        self.env.inner_mut().set_substeps(physics.substeps.unwrap_or(self.own_substeps));
+        Ok(())
     }
     fn plan(&self, _variant: usize) -> Result<Vec<Vec<f32>>, PlanError> {
         let e = self.env();
@@ -942,5 +954,37 @@ mod tests {
         let mut c = crate::controller::oracle(env.task());
         let r = crate::rollout::run_episode(&mut env, c.as_mut(), 3, &Default::default()).unwrap();
         assert!(r.success, "{r:?}");
+    }
+
+    /// `substeps` changes the physics rate from the next reset and back again; the oracle still
+    /// builds a tower at 100 Hz, and what the task cannot choose is refused by name.
+    #[test]
+    fn the_physics_rate_is_a_choice_of_block_stacking_alone() {
+        use crate::env::{Dynamics, Physics};
+        let episode = |substeps: Option<usize>| {
+            let mut env =
+                crate::traj_env::TrajectoryEnv::new(Box::new(StackTask::new(Build::Tower(2))), Default::default());
+            let opts = crate::rollout::EpisodeOptions {
+                physics: Some(Physics { substeps, ..Physics::default() }),
+                ..Default::default()
+            };
+            let mut c = crate::controller::oracle(env.task());
+            crate::rollout::run_episode(&mut env, c.as_mut(), 5, &opts).unwrap()
+        };
+        let (own, fast) = (episode(None), episode(Some(5)));
+        assert!(own.success && fast.success, "{own:?} {fast:?}");
+        assert_ne!(own.digest, fast.digest, "5 sub-steps are other physics");
+        assert_eq!(episode(Some(25)).digest, own.digest, "25 is the task's own");
+        let mut t = StackTask::new(Build::Train);
+        t.set_physics(Physics { substeps: Some(5), ..Physics::default() }).unwrap();
+        t.set_physics(Physics::default()).unwrap();
+        assert_eq!(t.env().config().substeps, 25);
+        let err = t.set_physics(Physics { substeps: Some(0), ..Physics::default() }).unwrap_err();
+        assert!(err.to_string().contains("substeps is 0"), "{err}");
+        let err = t.set_physics(Physics { dynamics: Dynamics::Physx, ..Physics::default() }).unwrap_err();
+        assert!(matches!(err, TaskError::Physics { .. }), "{err}");
+        let mut bp = crate::task::make("box-pusher").unwrap();
+        let err = bp.set_physics(Physics { substeps: Some(5), ..Physics::default() }).unwrap_err();
+        assert!(err.to_string().contains("5 sub-steps"), "{err}");
     }
 }
