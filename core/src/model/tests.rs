@@ -553,3 +553,38 @@ fn gelu_new_is_the_tanh_form_and_close_to_the_exact_gelu() {
     assert!(text.contains("\"activation\":\"gelu_new\""), "{text}");
     assert_eq!(serde_json::from_str::<ModelConfig>(&text).unwrap(), new_cfg);
 }
+
+/// The Rust forward against an independent one: `core/tests/fixtures/gpt2_reference_forward.json`
+/// holds action means that a numpy implementation of the reference's TR²-GPT2
+/// (`docs/experiments/gpt2-reference-forward/ref_forward.py`, which also writes the fixture)
+/// computed from a shipped checkpoint's weights, with the older frame valid and masked.
+#[test]
+fn the_actor_matches_an_independent_forward_of_the_reference_architecture() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let fixture: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(root.join("tests/fixtures/gpt2_reference_forward.json")).unwrap(),
+    )
+    .unwrap();
+    let d = device();
+    let ck = Checkpoint::load(&root.join("..").join(fixture["checkpoint"].as_str().unwrap()), &d).unwrap();
+    let floats = |v: &serde_json::Value| -> Vec<f32> {
+        v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap() as f32).collect()
+    };
+    let plan: Vec<Vec<f32>> = fixture["plan"].as_array().unwrap().iter().map(floats).collect();
+    let cases = fixture["cases"].as_array().unwrap();
+    let frames: Vec<f32> = cases.iter().flat_map(|c| c["frames"].as_array().unwrap().iter().flat_map(floats)).collect();
+    let mask: Vec<bool> =
+        cases.iter().flat_map(|c| c["valid"].as_array().unwrap().iter().map(|v| v.as_bool().unwrap())).collect();
+    let n = cases.len();
+    let plans = PlanBatch::new(&[plan.as_slice()], 0, &d);
+    let input = StepInput { frames: FrameBatch::new(frames, mask, vec![0; n], ck.header.model.k, &d), flat: None };
+    let cached = ck.net.actor_mean(&plans, &input).into_data().to_vec::<f32>().unwrap();
+    let full = ck.net.forward_full(&plans, &input, false).unwrap().mean.into_data().to_vec::<f32>().unwrap();
+    let expected: Vec<f32> = cases.iter().flat_map(|c| floats(&c["mean"])).collect();
+    for (i, e) in expected.iter().enumerate() {
+        assert!((cached[i] - e).abs() < 1e-5, "case {}: {} against {e}", i / 2, cached[i]);
+        assert!((full[i] - e).abs() < 1e-5, "case {} (uncached): {} against {e}", i / 2, full[i]);
+    }
+    // The masked older frame changes the answer, so the cases test the mask too.
+    assert!(expected.chunks(4).any(|c| (c[0] - c[2]).abs() > 1e-3));
+}
