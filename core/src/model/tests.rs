@@ -578,8 +578,8 @@ fn the_actor_matches_an_independent_forward_of_the_reference_architecture() {
     let n = cases.len();
     let plans = PlanBatch::new(&[plan.as_slice()], 0, &d);
     let input = StepInput { frames: FrameBatch::new(frames, mask, vec![0; n], ck.header.model.k, &d), flat: None };
-    let cached = ck.net.actor_mean(&plans, &input).into_data().to_vec::<f32>().unwrap();
-    let full = ck.net.forward_full(&plans, &input, false).unwrap().mean.into_data().to_vec::<f32>().unwrap();
+    let cached = ck.net.actor_mean(&plans, &input).into_data().try_to_vec::<f32>().unwrap();
+    let full = ck.net.forward_full(&plans, &input, false).unwrap().mean.into_data().try_to_vec::<f32>().unwrap();
     let expected: Vec<f32> = cases.iter().flat_map(|c| floats(&c["mean"])).collect();
     for (i, e) in expected.iter().enumerate() {
         assert!((cached[i] - e).abs() < 1e-5, "case {}: {} against {e}", i / 2, cached[i]);
