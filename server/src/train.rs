@@ -18,15 +18,17 @@ use serde::{Deserialize, Serialize};
 use tr2_core::model::checkpoint::Checkpoint;
 use tr2_core::ppo::{EpochMetrics, Progress, TrainConfig, Trainer};
 
+/// How many `base` links a config may follow; a cycle stops here too.
+const MAX_BASE_DEPTH: usize = 16;
+
 /// Reads a config file and applies `key.path=value` overrides (values in TOML syntax, else strings).
+///
+/// A file may start from another: `base = "other.toml"` (beside it) is read first and the file's
+/// own keys replace its values, section by section, so a variant spells out only what it changes.
 pub fn load_config(path: &Path, overrides: &[String], seed: Option<u64>) -> Result<TrainConfig> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading config {}", path.display()))?;
-    let mut table: toml::Table =
-        toml::from_str(&text).with_context(|| format!("config {} is not valid TOML", path.display()))?;
-    // Through the config type and back, so that keys the file leaves to their defaults can be set too.
-    let full =
-        toml::Value::Table(table.clone()).try_into::<TrainConfig>().ok().and_then(|c| toml::Value::try_from(c).ok());
-    if let Some(toml::Value::Table(full)) = full {
+    let mut table = read_with_base(path, 0)?;
+    // So that keys the file leaves to their defaults can be set too.
+    if let Ok(full) = completed(&table) {
         table = full;
     }
     for o in overrides {
@@ -43,6 +45,46 @@ pub fn load_config(path: &Path, overrides: &[String], seed: Option<u64>) -> Resu
     let cfg: TrainConfig = toml::Value::Table(table).try_into().context("config does not match the expected fields")?;
     cfg.validate().map_err(anyhow::Error::msg).context("invalid config")?;
     Ok(cfg)
+}
+
+fn read_with_base(path: &Path, depth: usize) -> Result<toml::Table> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading config {}", path.display()))?;
+    let mut table: toml::Table =
+        toml::from_str(&text).with_context(|| format!("config {} is not valid TOML", path.display()))?;
+    let Some(base) = table.remove("base") else { return Ok(table) };
+    let base = base.as_str().with_context(|| format!("config {}: `base` must be a file name", path.display()))?;
+    if depth >= MAX_BASE_DEPTH {
+        bail!("config {}: more than {MAX_BASE_DEPTH} `base` links (a cycle?)", path.display());
+    }
+    let base_path = path.parent().unwrap_or(Path::new(".")).join(base);
+    let base =
+        read_with_base(&base_path, depth + 1).with_context(|| format!("the base of config {}", path.display()))?;
+    // Completed, so that a variant may set one key of a section its base leaves to the defaults.
+    let mut merged = completed(&base).with_context(|| format!("the base of config {}", path.display()))?;
+    merge(&mut merged, table);
+    Ok(merged)
+}
+
+/// `table` through the config type and back: every field spelled out, defaults included.
+fn completed(table: &toml::Table) -> Result<toml::Table> {
+    let cfg: TrainConfig =
+        toml::Value::Table(table.clone()).try_into().context("config does not match the expected fields")?;
+    match toml::Value::try_from(cfg)? {
+        toml::Value::Table(t) => Ok(t),
+        _ => bail!("a config serializes to a table"),
+    }
+}
+
+/// Lays `over` onto `into`: sections merge key by key, every other value is replaced.
+fn merge(into: &mut toml::Table, over: toml::Table) {
+    for (key, value) in over {
+        match (into.get_mut(&key), value) {
+            (Some(toml::Value::Table(a)), toml::Value::Table(b)) => merge(a, b),
+            (_, value) => {
+                into.insert(key, value);
+            }
+        }
+    }
 }
 
 fn set_path(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<()> {
@@ -487,6 +529,31 @@ mod tests {
             n += 1;
         }
         assert!(n >= 13, "only {n} configs in {}", dir.display());
+    }
+
+    #[test]
+    fn a_config_with_a_base_changes_only_what_it_spells_out() {
+        let dir = std::env::temp_dir().join(format!("tr2-base-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        // The shipped config has a base of its own, so this follows two links.
+        let variant = dir.join("variant.toml");
+        let text = format!("base = {:?}\nseed = 7\n[ppo]\nlr = 1e-4\n", config().display().to_string());
+        std::fs::write(&variant, text).unwrap();
+        let (b, v) = (load_config(&config(), &[], None).unwrap(), load_config(&variant, &[], None).unwrap());
+        assert_eq!((v.seed, v.ppo.lr), (7, 1e-4));
+        // Everything else is the base's, the other keys of the merged `[ppo]` included.
+        let mut want = b;
+        (want.seed, want.ppo.lr) = (7, 1e-4);
+        assert_eq!(toml::to_string(&v).unwrap(), toml::to_string(&want).unwrap());
+        // A cycle and a missing base are errors that name the file.
+        std::fs::write(&variant, "base = \"variant.toml\"\n").unwrap();
+        assert!(format!("{:#}", load_config(&variant, &[], None).unwrap_err()).contains("`base` links"));
+        std::fs::write(&variant, "base = \"nope.toml\"\n").unwrap();
+        let e = format!("{:#}", load_config(&variant, &[], None).unwrap_err());
+        assert!(e.contains("the base of config") && e.contains("nope.toml"), "{e}");
+        std::fs::write(&variant, "base = 3\n").unwrap();
+        assert!(format!("{:#}", load_config(&variant, &[], None).unwrap_err()).contains("must be a file name"));
+        std::fs::remove_dir_all(&dir).ok();
     }
 
     #[test]
