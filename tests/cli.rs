@@ -137,6 +137,12 @@ fn eval_reports_the_documented_fields() {
     assert!(steps > 0.0 && steps <= 200.0, "solved episodes fit box-pusher's 200 steps: {v}");
     let human = tr2(&["eval", "--task", "box-pusher", "--episodes", "4"]).unwrap();
     assert!(human.starts_with("box-pusher: Oracle success"), "{human}");
+    assert!(!human.contains("pool"), "{human}");
+    // The seeds of a pool evaluation pick pool entries; the line says which layouts were measured.
+    let pooled = tr2(&["eval", "--task", "box-pusher", "--episodes", "4", "--pool", "8"]).unwrap();
+    assert!(pooled.contains("seeds 0..4 on the pool's 8 layouts)"), "{pooled}");
+    let one = tr2(&["eval", "--task", "box-pusher", "--episodes", "4", "--pool", "8", "--pool-variants", "1"]).unwrap();
+    assert!(one.contains("on the pool's 8 layouts × 1 variant)"), "{one}");
 }
 
 #[test]

@@ -656,7 +656,7 @@ fn eval(
     if json {
         writeln!(out, "{}", serde_json::to_string(&report)?)?;
     } else {
-        writeln!(out, "{}", summary(&format!("{kind:?}"), &report, args.full_episodes))?;
+        writeln!(out, "{}", summary(&format!("{kind:?}"), &report, args))?;
     }
     Ok(())
 }
@@ -750,7 +750,7 @@ fn eval_checkpoints(
             v["checkpoint"] = json!(file.display().to_string());
             writeln!(out, "{}", serde_json::to_string(&v)?)?;
         } else {
-            writeln!(out, "{}", summary(&format!("policy {}", file.display()), r, args.full_episodes))?;
+            writeln!(out, "{}", summary(&format!("policy {}", file.display()), r, args))?;
         }
         return Ok(());
     }
@@ -794,11 +794,18 @@ fn print_figures(figures: &std::collections::BTreeMap<String, f64>, json: bool, 
     Ok(())
 }
 
-/// The one-line human summary of an evaluation; `full` episodes all run to the time limit, so
-/// their length says nothing.
-fn summary(who: &str, r: &rollout::EvalReport, full: bool) -> String {
+/// The one-line human summary of an evaluation; full-length episodes all run to the time limit,
+/// so their length says nothing.
+fn summary(who: &str, r: &rollout::EvalReport, args: &EpisodeArgs) -> String {
+    // With --pool the seeds pick entries of the pool, so the line says which layouts it measured.
+    let layouts = match args.pool {
+        Some(n) if args.pool_variants == 1 => format!(" on the pool's {n} layouts × 1 variant"),
+        Some(n) if args.pool_variants > 1 => format!(" on the pool's {n} layouts × {} variants", args.pool_variants),
+        Some(n) => format!(" on the pool's {n} layouts"),
+        None => String::new(),
+    };
     let mut line = format!(
-        "{}: {who} success {:.1}% ± {:.1}% ({}/{} episodes, seeds {}..{}), mean return {:.1}",
+        "{}: {who} success {:.1}% ± {:.1}% ({}/{} episodes, seeds {}..{}{layouts}), mean return {:.1}",
         r.task,
         100.0 * r.success_rate,
         100.0 * r.stderr,
@@ -808,7 +815,7 @@ fn summary(who: &str, r: &rollout::EvalReport, full: bool) -> String {
         r.seed.wrapping_add(r.episodes as u64),
         r.return_mean
     );
-    if full {
+    if args.full_episodes {
         line += " over full-length episodes";
     } else if r.successes > 0 {
         line += &format!("; solved in {:.0} steps on average", r.success_steps_mean);
