@@ -773,11 +773,12 @@ fn eval_checkpoints(
     } else {
         writeln!(
             out,
-            "{task_id}: {} policies, success {:.1}% ± {:.1}% (mean ± s.e. over seeds; {episodes} episodes each, seeds {seed}..{})",
+            "{task_id}: {} policies, success {:.1}% ± {:.1}% (mean ± s.e. over seeds; {episodes} episodes each, seeds {seed}..{}{})",
             reports.len(),
             100.0 * mean,
             100.0 * stderr,
-            seed.wrapping_add(episodes as u64)
+            seed.wrapping_add(episodes as u64),
+            pool_note(args)
         )?;
     }
     Ok(())
@@ -794,16 +795,20 @@ fn print_figures(figures: &std::collections::BTreeMap<String, f64>, json: bool, 
     Ok(())
 }
 
-/// The one-line human summary of an evaluation; full-length episodes all run to the time limit,
-/// so their length says nothing.
-fn summary(who: &str, r: &rollout::EvalReport, args: &EpisodeArgs) -> String {
-    // With --pool the seeds pick entries of the pool, so the line says which layouts it measured.
-    let layouts = match args.pool {
+/// With --pool the seeds pick entries of the pool, so a summary says which layouts it measured.
+fn pool_note(args: &EpisodeArgs) -> String {
+    match args.pool {
         Some(n) if args.pool_variants == 1 => format!(" on the pool's {n} layouts × 1 variant"),
         Some(n) if args.pool_variants > 1 => format!(" on the pool's {n} layouts × {} variants", args.pool_variants),
         Some(n) => format!(" on the pool's {n} layouts"),
         None => String::new(),
-    };
+    }
+}
+
+/// The one-line human summary of an evaluation; full-length episodes all run to the time limit,
+/// so their length says nothing.
+fn summary(who: &str, r: &rollout::EvalReport, args: &EpisodeArgs) -> String {
+    let layouts = pool_note(args);
     let mut line = format!(
         "{}: {who} success {:.1}% ± {:.1}% ({}/{} episodes, seeds {}..{}{layouts}), mean return {:.1}",
         r.task,
