@@ -354,7 +354,7 @@ impl TrajectoryEnv {
         self.matcher = MatchState::default();
         self.unmatched = 0;
         // Matching runs on reset too, so the first step's progress is measured from here.
-        let hl = self.task.high_level_state();
+        let hl = self.task.matched_state(&self.plan.full[self.plan.full.len() - 1]);
         reward::match_step(&self.plan.full, info.layout.agent_dims, &hl, &self.reward, &mut self.matcher);
         self.task.plan_features(&mut self.obs, &self.plan.full, self.matcher.closest);
         // Older frames are masked out but kept, as the reference's clear_past_obs does.
@@ -414,7 +414,7 @@ impl TrajectoryEnv {
             self.frames[start..start + action.len()].copy_from_slice(action);
         }
         let info = self.task.info();
-        let hl = self.task.high_level_state();
+        let hl = self.task.matched_state(&self.plan.full[self.plan.full.len() - 1]);
         let task_reward = inner.info.term("task").unwrap_or(inner.reward);
         let outcome = reward::match_step(&self.plan.full, info.layout.agent_dims, &hl, &self.reward, &mut self.matcher);
         self.unmatched = if outcome.matched { 0 } else { self.unmatched + 1 };

@@ -463,7 +463,11 @@ mod tests {
         assert!(trainer.validate_until(&|| true).unwrap().is_none());
         let chunked = trainer.validate().unwrap();
         let (net, device) = (trainer.net.valid(), Device::flex());
-        let opts = crate::rollout::EpisodeOptions { physics: Some(cfg.env.physics()), ..Default::default() };
+        let opts = crate::rollout::EpisodeOptions {
+            physics: Some(cfg.env.physics()),
+            max_steps: cfg.env.max_steps,
+            ..Default::default()
+        };
         let whole =
             crate::rollout::evaluate_policy("box-pusher", &net, &cfg.model, 40, cfg.validation.seed, &opts, &device)
                 .unwrap()

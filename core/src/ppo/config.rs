@@ -210,6 +210,10 @@ pub struct EnvConfig {
     /// `task`, the task reward alone (the paper's text for GC).
     #[serde(default, skip_serializing_if = "RewardMode::is_trajectory")]
     pub reward: RewardMode,
+    /// Training and validation episode length; absent keeps the task's. The reference runs
+    /// X-Magical at 200 (`fixed_max_ep_len`, which overrides x-magical's own 100 and 50).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_steps: Option<usize>,
 }
 
 impl EnvConfig {
@@ -255,6 +259,9 @@ impl TrainConfig {
     pub fn make_task(&self) -> Result<Box<dyn TaskEnv>, String> {
         let mut t = task::make(&self.task).map_err(|e| e.to_string())?;
         t.set_physics(self.env.physics()).map_err(|e| e.to_string())?;
+        if let Some(n) = self.env.max_steps {
+            t.set_max_steps(n);
+        }
         Ok(t)
     }
 
@@ -295,6 +302,9 @@ impl TrainConfig {
             return Err(format!("env.train_pool is {}, the most is {MAX_TRAIN_POOL}", self.env.train_pool));
         }
         self.env.physics().validate().map_err(|e| format!("env.{e}"))?;
+        if self.env.max_steps == Some(0) {
+            return Err("env.max_steps must be at least 1".into());
+        }
         let v = &self.validation;
         if v.every > 0 && (v.episodes == 0 || v.seed.saturating_add(v.episodes as u64) > TRAIN_SEED_BASE) {
             return Err(format!(

@@ -173,7 +173,11 @@ impl Trainer {
     pub fn validate_until(&self, stop: &dyn Fn() -> bool) -> Result<Option<EvalReport>, RolloutError> {
         let v = &self.cfg.validation;
         let (net, device) = (self.net.valid(), self.device.clone().inner());
-        let opts = EpisodeOptions { physics: Some(self.cfg.env.physics()), ..Default::default() };
+        let opts = EpisodeOptions {
+            physics: Some(self.cfg.env.physics()),
+            max_steps: self.cfg.env.max_steps,
+            ..Default::default()
+        };
         let mut episodes = Vec::with_capacity(v.episodes);
         for first in (0..v.episodes).step_by(VALIDATION_CHUNK) {
             if stop() {
@@ -640,6 +644,15 @@ mod tests {
         assert_eq!(stack_env.config().substeps, 5);
         let refused = TrainConfig { task: "box-pusher".into(), ..stack }.make_task().err().unwrap();
         assert!(refused.contains("sub-steps"), "{refused}");
+        // A run's episode length reaches its episodes; 0 is refused.
+        let env: EnvConfig = serde_json::from_str(r#"{"max_steps": 7}"#).unwrap();
+        let short = TrainConfig { env, ..good.clone() };
+        let mut env = short.make_env(TrajConfig::for_policy(&short.model)).unwrap();
+        env.reset(3).unwrap();
+        let steps = std::iter::from_fn(|| (!env.is_over()).then(|| env.step(&[0.0, 0.0]).unwrap())).count();
+        assert_eq!(steps, 7);
+        let env: EnvConfig = serde_json::from_str(r#"{"max_steps": 0}"#).unwrap();
+        assert!(TrainConfig { env, ..good.clone() }.validate().unwrap_err().contains("env.max_steps"));
     }
 
     #[test]

@@ -49,6 +49,11 @@ pub trait TaskEnv: Env {
     fn info(&self) -> &TaskInfo;
     /// The mapping f(current low-level state) → high-level state.
     fn high_level_state(&self) -> Vec<f32>;
+    /// The high-level state the matcher compares with the plan whose last state is `plan_end`:
+    /// the true one, except where a task's reference matches otherwise (X-Magical).
+    fn matched_state(&self, _plan_end: &[f32]) -> Vec<f32> {
+        self.high_level_state()
+    }
     /// The task goal, as the GC baseline sees it.
     fn goal(&self) -> Vec<f32>;
     /// The heuristic plan from the current state (raw, before resampling); `variant` picks among the planner's variants.

@@ -90,6 +90,16 @@ impl TaskEnv for XMagicalTask {
         let (agent, debris) = self.state();
         plan::xmagical::state(agent, &debris)
     }
+    /// The reference's matching (`lcs_dense2`, what every released X-Magical command trains
+    /// with): a debris already in the band counts as lying where the plan leaves it, so where in
+    /// the band a push left it does not discount the rest of the plan.
+    fn matched_state(&self, plan_end: &[f32]) -> Vec<f32> {
+        let mut s = self.high_level_state();
+        for i in (0..DEBRIS).filter(|&i| xmagical::in_goal(self.env().debris(i))) {
+            s[2 + 2 * i..4 + 2 * i].copy_from_slice(&plan_end[2 + 2 * i..4 + 2 * i]);
+        }
+        s
+    }
     /// Each debris' spot in the band above where it lies (what the GC baseline is given).
     fn goal(&self) -> Vec<f32> {
         let (_, debris) = self.state();
@@ -158,7 +168,7 @@ mod tests {
     const GOLDEN: [&str; 4] = [
         "b490d9a91a51548a04482f2206b9d36cd0da17c9631f9f6e9e0f7f9952a74fdc",
         "ec434f1f296436b25ebc16664412277c6c8d5ccc946a2adf191bdb20d96c3c2c",
-        "426fd69ee56170d41a6ad7314bb050e08dacbf3597a850beb044ab16fa328790",
+        "e9943d1a87bd02c191d92c77400ec4729a199916adcf876d8ab528024db4210b",
         "cbb2a93c52ec731d9e2b34e7a3652fa101475359f418207ce5493b31fbc51723",
     ];
 
@@ -168,6 +178,24 @@ mod tests {
         let got: Vec<String> =
             ids.iter().map(|id| crate::rollout::oracle_episode(id, &Default::default(), 7).unwrap().digest).collect();
         assert_eq!(got, GOLDEN);
+    }
+
+    /// A swept debris matches where the plan leaves it, wherever in the band it lies; the
+    /// others and the agent keep their true positions.
+    #[test]
+    fn a_swept_debris_matches_the_plans_end() {
+        use crate::task::TaskEnv;
+        let mut t = super::XMagicalTask::new(super::Embodiment::Mediumstick);
+        crate::env::Env::reset(&mut t, 3);
+        let end = t.plan(0).unwrap().last().unwrap().clone();
+        assert_eq!(t.matched_state(&end), t.high_level_state(), "nothing swept yet");
+        t.env.inner_mut().place_debris(1, [-0.5, 0.95]);
+        let (truth, matched) = (t.high_level_state(), t.matched_state(&end));
+        assert_eq!(&matched[2..4], &truth[2..4]);
+        assert_eq!(&matched[4..6], &end[4..6]);
+        assert_ne!(&truth[4..6], &end[4..6]);
+        assert_eq!(&matched[6..8], &truth[6..8]);
+        assert_eq!(&matched[..2], &truth[..2]);
     }
 
     #[test]
