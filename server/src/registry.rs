@@ -42,6 +42,10 @@ pub struct Measured {
     /// Whether the episodes ran on the training pool's layouts (`tr2 eval --pool`).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub pool: bool,
+    /// The episode length, where not the task's own (`tr2 eval --max-steps`: the length the run
+    /// trained at).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_steps: Option<usize>,
 }
 
 /// A shipped model.
@@ -90,7 +94,9 @@ impl Model {
     /// Mean and standard error over training seeds (this one and `other_seeds`) of the success on
     /// `task` (unseen layouts, or the pool's), where more than one seed measured it.
     pub fn over_seeds(&self, task: &str, pool: bool) -> Option<(usize, f64, f64)> {
-        let pick = |rs: &[Measured]| rs.iter().find(|r| r.task == task && r.pool == pool).map(|r| r.success_rate);
+        let pick = |rs: &[Measured]| {
+            rs.iter().find(|r| r.task == task && r.pool == pool && r.max_steps.is_none()).map(|r| r.success_rate)
+        };
         let rates: Vec<f64> =
             pick(&self.results).into_iter().chain(self.other_seeds.iter().filter_map(|s| pick(&s.results))).collect();
         let n = rates.len();

@@ -131,20 +131,27 @@ fn measure(
     let file = models_dir.join(&m.path);
     let ck = Checkpoint::load(&file, &device).with_context(|| format!("loading {}", file.display()))?;
     let physics = ck.header.physics();
-    let pool = train_pool(&file);
+    let run = run_config(&file);
+    let env = run.map(|c| c.env).unwrap_or_default();
     let mut out = Vec::new();
-    let mut runs: Vec<(&str, Option<PoolSpec>)> = report_tasks(m).into_iter().map(|t| (t, None)).collect();
-    if let Some(p) = pool {
-        runs.insert(1, (m.task.as_str(), Some(p)));
+    let mut runs: Vec<(&str, Option<PoolSpec>, Option<usize>)> =
+        report_tasks(m).into_iter().map(|t| (t, None, None)).collect();
+    if env.train_pool > 0 {
+        let pool = PoolSpec { layouts: env.train_pool, variants: env.pool_variants };
+        runs.insert(1, (m.task.as_str(), Some(pool), None));
     }
-    for (task, pool) in runs {
-        let opts = EpisodeOptions { physics: Some(physics), pool, ..EpisodeOptions::default() };
+    if let Some(n) = env.max_steps {
+        runs.insert(1, (m.task.as_str(), None, Some(n)));
+    }
+    for (task, pool, max_steps) in runs {
+        let opts = EpisodeOptions { physics: Some(physics), pool, max_steps, ..EpisodeOptions::default() };
         let (r, _) = rollout::evaluate_policy(task, &ck.net, &ck.header.model, episodes, seed, &opts, &device)?;
         writeln!(
             log,
-            "{}: {task}{} {:.1}% ± {:.1}%",
+            "{}: {task}{}{} {:.1}% ± {:.1}%",
             m.path,
             if pool.is_some() { " (pool)" } else { "" },
+            max_steps.map_or(String::new(), |n| format!(" ({n} steps)")),
             100.0 * r.success_rate,
             100.0 * r.stderr
         )?;
@@ -155,16 +162,17 @@ fn measure(
             episodes,
             seed,
             pool: pool.is_some(),
+            max_steps,
         });
     }
     Ok(out)
 }
 
-/// The training pool of the run that made `checkpoint`, from the run folder's `config.toml`.
-fn train_pool(checkpoint: &Path) -> Option<PoolSpec> {
+/// The config of the run that made `checkpoint`, from the run folder's `config.toml`: its
+/// training pool and episode length are measured too.
+fn run_config(checkpoint: &Path) -> Option<tr2_core::ppo::TrainConfig> {
     let text = std::fs::read_to_string(checkpoint.parent()?.join("config.toml")).ok()?;
-    let cfg: tr2_core::ppo::TrainConfig = toml::from_str(&text).ok()?;
-    (cfg.env.train_pool > 0).then_some(PoolSpec { layouts: cfg.env.train_pool, variants: cfg.env.pool_variants })
+    toml::from_str(&text).ok()
 }
 
 /// The run's per-epoch metrics, if its folder keeps them.
@@ -207,7 +215,7 @@ fn table(reg: &Registry) -> String {
                 let _ = write!(md, " {mean:.1} ± {se:.1} |");
             }
             for m in &models {
-                let fresh = m.results.iter().find(|r| r.task == *task && !r.pool);
+                let fresh = m.results.iter().find(|r| r.task == *task && !r.pool && r.max_steps.is_none());
                 let pool = m.results.iter().find(|r| r.task == *task && r.pool);
                 let mut c = cell(fresh);
                 if let Some(p) = pool {
@@ -241,12 +249,16 @@ fn table(reg: &Registry) -> String {
                 .iter()
                 .filter(|m| m.task == task)
                 .filter_map(|m| {
-                    let r = m.results.iter().find(|r| r.task == task && !r.pool)?;
+                    let r = m.results.iter().find(|r| r.task == task && !r.pool && r.max_steps.is_none())?;
                     // The paper's figures are over training seeds: ours too, where recorded.
                     let seeds = over_seeds(m, task)
                         .map_or(String::new(), |(n, s)| format!("{n} training seeds: **{s}**; this seed "));
+                    let longer = m.results.iter().find(|r| r.task == task && r.max_steps.is_some());
+                    let longer = longer.map_or(String::new(), |l| {
+                        format!(", {} at {} steps", cell(Some(l)), l.max_steps.unwrap_or_default())
+                    });
                     Some(format!(
-                        "{seeds}{} (`{}`, {}; {} episodes from seed {})",
+                        "{seeds}{}{longer} (`{}`, {}; {} episodes from seed {})",
                         cell(Some(r)),
                         m.path,
                         trained_by(m),
@@ -348,6 +360,8 @@ mod tests {
             let svg = std::fs::read_to_string(out.join("img").join(format!("{fam}-success.svg"))).unwrap();
             assert!(svg.contains("<polyline"), "{fam}: no curve drawn");
         }
+        // A run trained at another episode length is measured at it too (the medium stick at 200).
+        assert!(md.contains("7.8 ± 2.4, 13.3 ± 3.0 at 200 steps"), "{md}");
         std::fs::remove_dir_all(&out).ok();
     }
 }
