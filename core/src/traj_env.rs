@@ -354,7 +354,7 @@ impl TrajectoryEnv {
         self.matcher = MatchState::default();
         self.unmatched = 0;
         // Matching runs on reset too, so the first step's progress is measured from here.
-        let hl = self.task.matched_state(&self.plan.full[self.plan.full.len() - 1]);
+        let hl = self.task.matched_state(self.plan.last());
         reward::match_step(&self.plan.full, info.layout.agent_dims, &hl, &self.reward, &mut self.matcher);
         self.task.plan_features(&mut self.obs, &self.plan.full, self.matcher.closest);
         // Older frames are masked out but kept, as the reference's clear_past_obs does.
@@ -414,7 +414,7 @@ impl TrajectoryEnv {
             self.frames[start..start + action.len()].copy_from_slice(action);
         }
         let info = self.task.info();
-        let hl = self.task.matched_state(&self.plan.full[self.plan.full.len() - 1]);
+        let hl = self.task.matched_state(self.plan.last());
         let task_reward = inner.info.term("task").unwrap_or(inner.reward);
         let outcome = reward::match_step(&self.plan.full, info.layout.agent_dims, &hl, &self.reward, &mut self.matcher);
         self.unmatched = if outcome.matched { 0 } else { self.unmatched + 1 };
@@ -424,7 +424,7 @@ impl TrajectoryEnv {
         self.push_frame();
         let terms = reward::trajectory_reward(&outcome, &self.matcher, self.plan.full.len(), task_reward, &self.reward);
         let success = inner.info.success;
-        if !success && self.task.advance_part(&self.plan.full[self.plan.full.len() - 1]) {
+        if !success && self.task.advance_part(self.plan.last()) {
             // The next part of a multi-part build: a fresh plan for the next block, from here.
             // It is part of the same plan, so it does not count as a re-plan.
             // Each part draws its own shape of the episode's family (the heuristic's is the same).

@@ -48,6 +48,14 @@ pub struct Measured {
     pub max_steps: Option<usize>,
 }
 
+impl Measured {
+    /// Whether this measured `task` at the task's own episode length, on the training pool's
+    /// layouts (`pool`) or on unseen ones.
+    pub fn is(&self, task: &str, pool: bool) -> bool {
+        self.task == task && self.pool == pool && self.max_steps.is_none()
+    }
+}
+
 /// A shipped model.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -94,9 +102,7 @@ impl Model {
     /// Mean and standard error over training seeds (this one and `other_seeds`) of the success on
     /// `task` (unseen layouts, or the pool's), where more than one seed measured it.
     pub fn over_seeds(&self, task: &str, pool: bool) -> Option<(usize, f64, f64)> {
-        let pick = |rs: &[Measured]| {
-            rs.iter().find(|r| r.task == task && r.pool == pool && r.max_steps.is_none()).map(|r| r.success_rate)
-        };
+        let pick = |rs: &[Measured]| rs.iter().find(|r| r.is(task, pool)).map(|r| r.success_rate);
         let rates: Vec<f64> =
             pick(&self.results).into_iter().chain(self.other_seeds.iter().filter_map(|s| pick(&s.results))).collect();
         let n = rates.len();

@@ -215,8 +215,8 @@ fn table(reg: &Registry) -> String {
                 let _ = write!(md, " {mean:.1} ± {se:.1} |");
             }
             for m in &models {
-                let fresh = m.results.iter().find(|r| r.task == *task && !r.pool && r.max_steps.is_none());
-                let pool = m.results.iter().find(|r| r.task == *task && r.pool);
+                let fresh = m.results.iter().find(|r| r.is(task, false));
+                let pool = m.results.iter().find(|r| r.is(task, true));
                 let mut c = cell(fresh);
                 if let Some(p) = pool {
                     c += &format!(" (pool {})", cell(Some(p)));
@@ -249,7 +249,7 @@ fn table(reg: &Registry) -> String {
                 .iter()
                 .filter(|m| m.task == task)
                 .filter_map(|m| {
-                    let r = m.results.iter().find(|r| r.task == task && !r.pool && r.max_steps.is_none())?;
+                    let r = m.results.iter().find(|r| r.is(task, false))?;
                     // The paper's figures are over training seeds: ours too, where recorded.
                     let seeds = over_seeds(m, task)
                         .map_or(String::new(), |(n, s)| format!("{n} training seeds: **{s}**; this seed "));
