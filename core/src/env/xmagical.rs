@@ -50,6 +50,9 @@ const FINGER_TRAVEL: f32 = FRAC_PI_8;
 const FINGER_TORQUE: f32 = 4.0;
 const FINGER_GAIN: f32 = 10.0;
 const FINGER_RATE: f32 = 1.0;
+/// The finger motors' damping: stiff enough that each holds its rate, like pymunk's `SimpleMotor`,
+/// until its torque cap; at 1 a blocked finger pushed with 1 N·m and gave way to any push.
+const FINGER_DAMPING: f32 = 1000.0;
 /// The robot's own colliders never touch each other.
 const ROBOT_GROUP: Group = Group::GROUP_1;
 
@@ -261,7 +264,7 @@ impl Sweep {
                     .local_anchor2(Vector::ZERO)
                     .limits(limits)
                     .motor_model(MotorModel::ForceBased)
-                    .motor_velocity(0.0, 1.0)
+                    .motor_velocity(0.0, FINGER_DAMPING)
                     .motor_max_force(FINGER_TORQUE)
                     .contacts_enabled(false);
                 let joint = world.insert_impulse_joint(robot, finger, joint);
@@ -414,7 +417,7 @@ impl Sweep {
             let rel = self.finger_angle(i);
             let rate = (FINGER_GAIN * (side * target_open - rel)).clamp(-FINGER_RATE, FINGER_RATE);
             if let Some(j) = self.world.impulse_joints.get_mut(self.fingers[i].1, true) {
-                j.data.set_motor_velocity(JointAxis::AngX, rate, 1.0);
+                j.data.set_motor_velocity(JointAxis::AngX, rate, FINGER_DAMPING);
             }
         }
     }
@@ -553,6 +556,19 @@ mod tests {
             e.step(&[0.0, 0.0, -1.0]).unwrap();
         }
         assert!(e.finger_width() > 0.95, "open: {}", e.finger_width());
+    }
+
+    #[test]
+    fn the_gripper_fingers_hold_against_a_push_below_their_torque_cap() {
+        let mut e = env(Embodiment::Gripper);
+        // A closing push of half the motor's cap on the open left finger; rapier keeps a body's
+        // user torque across steps until it is reset.
+        let finger = e.fingers[0].0;
+        e.world.bodies[finger].add_torque(-0.5 * FINGER_TORQUE, true);
+        for _ in 0..4 {
+            e.step(&[0.0, 0.0, -1.0]).unwrap();
+        }
+        assert!(e.finger_width() > 0.9, "pushed closed: {}", e.finger_width());
     }
 
     #[test]
