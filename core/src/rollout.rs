@@ -274,6 +274,9 @@ pub fn run_episode_traced(
     mut on_step: Option<&mut dyn FnMut(TraceStep)>,
 ) -> Result<EpisodeReport, RolloutError> {
     let max_steps = opts.max_steps.unwrap_or(env.task().info().max_steps);
+    if max_steps == 0 {
+        return Err(RolloutError::Unsupported("an episode needs at least 1 step (max_steps 0)".into()));
+    }
     env.task_mut().set_max_steps(max_steps);
     let mut plan_cfg = env.task().info().plan.clone();
     plan_cfg.stride = opts.stride.unwrap_or(plan_cfg.stride);
@@ -544,6 +547,15 @@ mod tests {
             run_episode(&mut env, c.as_mut(), 7, &EpisodeOptions::default()).unwrap()
         };
         assert_eq!(run(), run());
+    }
+
+    #[test]
+    fn a_zero_step_episode_is_refused() {
+        let mut env = TrajectoryEnv::new(task::make("box-pusher").unwrap(), TrajConfig::default());
+        let mut c = crate::controller::oracle(env.task());
+        let opts = EpisodeOptions { max_steps: Some(0), ..Default::default() };
+        let err = run_episode(&mut env, c.as_mut(), 7, &opts).unwrap_err();
+        assert!(err.to_string().contains("at least 1 step"), "{err}");
     }
 
     /// A hand that holds still never finishes its plan, so only the timeout re-plans: the task's
