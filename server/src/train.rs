@@ -587,6 +587,8 @@ mod tests {
         assert!(!std::fs::read_to_string(config()).unwrap().contains("bc_coef"));
         let cfg = load_config(&config(), &["ppo.bc_coef=1.5".into()], None).unwrap();
         assert_eq!(cfg.ppo.bc_coef, 1.5);
+        let cfg = load_config(&config(), &["ppo.critic_lr=4e-4".into()], None).unwrap();
+        assert_eq!((cfg.ppo.critic_lr, cfg.ppo.adam_eps), (Some(4e-4), 1e-5));
         assert!(err(&["ppo.bc_coef=-1"]).contains("ppo.bc_coef must be"));
     }
 
@@ -595,6 +597,8 @@ mod tests {
         assert!(err(&["ppo.steps_per_epoch=1001"]).contains("divisible by ppo.n_envs"));
         assert!(err(&["ppo.minibatch=30000"]).contains("exceeds ppo.steps_per_epoch"));
         assert!(err(&["ppo.lr=-1"]).contains("lr > 0"));
+        assert!(err(&["ppo.critic_lr=0"]).contains("critic_lr > 0"));
+        assert!(err(&["ppo.adam_eps=0"]).contains("ppo.adam_eps must be"));
         assert!(err(&["model.heads=3"]).contains("divisible by model.heads"));
         assert!(err(&["model.obs_dim=6"]).contains("task box-pusher needs 4"));
         assert!(err(&["ppo.learning_rate=1"]).contains("unknown key `ppo.learning_rate`"));

@@ -27,8 +27,17 @@ pub struct PpoConfig {
     pub passes: usize,
     /// The surrogate's clip ε.
     pub clip: f32,
-    /// Adam learning rate (actor, log_std and critic alike).
+    /// Adam learning rate of the actor and its log_std (and of the critic unless `critic_lr` is set).
     pub lr: f64,
+    /// The critic's Adam learning rate; unset, `lr` (the paper's table gives 3e-4 for both, the
+    /// submission code's defaults, which its Box Pusher runs keep, 1e-4 actor / 4e-4 critic).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub critic_lr: Option<f64>,
+    /// Adam's ε: burn's 1e-5 by default, what every measured run used; the reference's Adams are
+    /// torch's, 1e-8, which steps weights with tiny gradients harder (on the 20k-step Box Pusher
+    /// check at lr 1e-3 it reached a return of 44.9 against 62.7).
+    #[serde(default = "burn_adam_eps")]
+    pub adam_eps: f32,
     /// Discount γ.
     pub gamma: f32,
     /// GAE λ.
@@ -94,6 +103,11 @@ fn is_zero(n: &usize) -> bool {
     *n == 0
 }
 
+/// burn's `AdamConfig` ε.
+fn burn_adam_eps() -> f32 {
+    1e-5
+}
+
 impl Default for PpoConfig {
     fn default() -> Self {
         Self {
@@ -103,6 +117,8 @@ impl Default for PpoConfig {
             passes: 3,
             clip: 0.2,
             lr: 3e-4,
+            critic_lr: None,
+            adam_eps: burn_adam_eps(),
             gamma: 0.99,
             lambda: 0.97,
             target_kl: 0.15,
@@ -354,15 +370,21 @@ impl TrainConfig {
         if let Some(d) = p.bc_dims.iter().find(|&&d| d >= self.model.act_dim) {
             return Err(format!("ppo.bc_dims: action dimension {d} does not exist (act_dim {})", self.model.act_dim));
         }
-        let finite =
-            [p.clip, p.gamma, p.lambda, p.target_kl, p.kl_stop].iter().all(|v| v.is_finite()) && p.lr.is_finite();
+        let critic_lr = p.critic_lr.unwrap_or(p.lr);
+        let finite = [p.clip, p.gamma, p.lambda, p.target_kl, p.kl_stop].iter().all(|v| v.is_finite())
+            && p.lr.is_finite()
+            && critic_lr.is_finite();
         if !finite
             || p.lr <= 0.0
+            || critic_lr <= 0.0
             || !(0.0..=1.0).contains(&p.gamma)
             || !(0.0..=1.0).contains(&p.lambda)
             || p.clip <= 0.0
         {
-            return Err("ppo: need lr > 0, 0 <= gamma, lambda <= 1, clip > 0 and finite values".into());
+            return Err("ppo: need lr > 0, critic_lr > 0, 0 <= gamma, lambda <= 1, clip > 0 and finite values".into());
+        }
+        if !p.adam_eps.is_finite() || p.adam_eps <= 0.0 {
+            return Err(format!("ppo.adam_eps must be a finite number > 0, got {}", p.adam_eps));
         }
         let info = t.info();
         let m = &self.model;

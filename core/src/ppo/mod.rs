@@ -68,6 +68,11 @@ pub struct EpochMetrics {
     pub update_s: f64,
 }
 
+/// The run's Adam: burn's, with the config's ε.
+fn adam(p: &PpoConfig) -> ModuleOptimizer {
+    AdamConfig::new().with_epsilon(p.adam_eps).init()
+}
+
 fn host(t: Tensor<1>) -> Vec<f32> {
     t.into_data().iter::<f32>().collect()
 }
@@ -89,7 +94,8 @@ impl Trainer {
         cfg.validate()?;
         let device = device.clone().autodiff();
         let net = ActorCritic::new(&cfg.model, cfg.seed, &device);
-        Ok(Self { cfg, device, net, optim: AdamConfig::new().init(), epoch: 0, env_steps: 0, wall_s: 0.0 })
+        let optim = adam(&cfg.ppo);
+        Ok(Self { cfg, device, net, optim, epoch: 0, env_steps: 0, wall_s: 0.0 })
     }
 
     /// A fresh run (epoch 0, fresh optimiser state, no warm start) whose actor and critic start from
@@ -115,7 +121,7 @@ impl Trainer {
         let mut t = Self::from_checkpoint(cfg, device, latest)?;
         let record = OptimizerRecord::from_bytes(burn::tensor::Bytes::from_bytes_vec(optimizer.to_vec()))
             .map_err(|e| format!("optimizer state: {e:?}"))?;
-        t.optim = AdamConfig::new().init().load_record(record);
+        t.optim = adam(&t.cfg.ppo).load_record(record);
         t.epoch = progress.epoch;
         t.env_steps = progress.env_steps;
         t.wall_s = progress.wall_s;

@@ -127,6 +127,7 @@ impl Trainer {
         let per_pass = total.div_ceil(p.minibatch);
         let mut sums = LossSums::default();
         let threshold = p.kl_stop * p.target_kl;
+        let critic_lr = p.critic_lr.unwrap_or(p.lr);
         // Under accumulation each minibatch's losses are scaled so that a pass sums to their mean.
         let scale = if p.accumulate_grads { 1.0 / per_pass as f32 } else { 1.0 };
         let actor_learns = self.epoch >= p.critic_warmup;
@@ -214,7 +215,7 @@ impl Trainer {
                 if actor_learns {
                     self.net = self.optim.step(p.lr, self.net.clone(), p_grads);
                 }
-                self.net = self.optim.step(p.lr, self.net.clone(), v_grads);
+                self.net = self.optim.step(critic_lr, self.net.clone(), v_grads);
             }
             if p.accumulate_grads {
                 if pass.kl / pass.count.max(1) as f64 > threshold as f64 {
@@ -224,7 +225,7 @@ impl Trainer {
                 if actor_learns {
                     self.net = self.optim.step(p.lr, self.net.clone(), acc_pi.grads());
                 }
-                self.net = self.optim.step(p.lr, self.net.clone(), acc_v.grads());
+                self.net = self.optim.step(critic_lr, self.net.clone(), acc_v.grads());
             }
         }
         let c = sums.count.max(1) as f64;
