@@ -29,8 +29,8 @@ pub struct PpoConfig {
     pub clip: f32,
     /// Adam learning rate of the actor and its log_std (and of the critic unless `critic_lr` is set).
     pub lr: f64,
-    /// The critic's Adam learning rate; unset, `lr` (the paper's table gives 3e-4 for both, the
-    /// submission code's defaults, which its Box Pusher runs keep, 1e-4 actor / 4e-4 critic).
+    /// The critic's Adam learning rate; unset, it is `lr`. The paper's table gives 3e-4 for both;
+    /// the submission code's defaults, which its Box Pusher runs kept, are 1e-4 actor / 4e-4 critic.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub critic_lr: Option<f64>,
     /// Adam's ε: burn's 1e-5 by default, what every measured run used; the reference's Adams are
