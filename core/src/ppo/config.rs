@@ -108,6 +108,13 @@ fn burn_adam_eps() -> f32 {
     1e-5
 }
 
+impl PpoConfig {
+    /// The critic's learning rate: `critic_lr`, or `lr` where unset.
+    pub fn critic_rate(&self) -> f64 {
+        self.critic_lr.unwrap_or(self.lr)
+    }
+}
+
 impl Default for PpoConfig {
     fn default() -> Self {
         Self {
@@ -370,7 +377,7 @@ impl TrainConfig {
         if let Some(d) = p.bc_dims.iter().find(|&&d| d >= self.model.act_dim) {
             return Err(format!("ppo.bc_dims: action dimension {d} does not exist (act_dim {})", self.model.act_dim));
         }
-        let critic_lr = p.critic_lr.unwrap_or(p.lr);
+        let critic_lr = p.critic_rate();
         let finite = [p.clip, p.gamma, p.lambda, p.target_kl, p.kl_stop].iter().all(|v| v.is_finite())
             && p.lr.is_finite()
             && critic_lr.is_finite();

@@ -127,7 +127,7 @@ impl Trainer {
         let per_pass = total.div_ceil(p.minibatch);
         let mut sums = LossSums::default();
         let threshold = p.kl_stop * p.target_kl;
-        let critic_lr = p.critic_lr.unwrap_or(p.lr);
+        let critic_lr = p.critic_rate();
         // Under accumulation each minibatch's losses are scaled so that a pass sums to their mean.
         let scale = if p.accumulate_grads { 1.0 / per_pass as f32 } else { 1.0 };
         let actor_learns = self.epoch >= p.critic_warmup;
